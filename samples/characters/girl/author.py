@@ -118,6 +118,19 @@ def f32(v: float) -> float:
     return float(np.float32(v))
 
 
+# Values that are zero in exact arithmetic come out as 1e-18 .. 3e-16 of rounding noise,
+# and that noise differs between numpy releases (their SIMD sin/cos/sqrt). Snapping it to
+# zero keeps the committed files byte for byte reproducible across numpy versions.
+ROUNDING_NOISE = 1e-12
+
+
+def snap_noise(a: np.ndarray) -> np.ndarray:
+    """A copy of ``a`` (float) with every |value| below ROUNDING_NOISE set to +0.0."""
+    a = np.array(a)
+    a[np.abs(a) < ROUNDING_NOISE] = 0.0
+    return a
+
+
 # --------------------------------------------------------------------------------------
 # skeleton
 # --------------------------------------------------------------------------------------
@@ -807,6 +820,8 @@ class Builder:
 
     def accessor(self, data: np.ndarray, ctype: int, atype: str, target: int | None = None,
                  minmax: bool = False) -> int:
+        if data.dtype.kind == "f":
+            data = snap_noise(data)
         while len(self.blob) % 4:
             self.blob.append(0)
         raw = np.ascontiguousarray(data).tobytes()
@@ -825,7 +840,7 @@ class Builder:
     def skeleton_nodes(self) -> None:
         for j in JOINTS:
             kids = [INDEX[c.name] for c in JOINTS if c.parent == j.name]
-            q = REST_Q[j.name]
+            q = snap_noise(REST_Q[j.name])
             node = G.Node(name=j.name, translation=[f32(v) for v in j.t], children=kids or [])
             if np.max(np.abs(q[:3])) > 0:
                 node.rotation = [float(v) for v in q]
