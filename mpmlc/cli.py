@@ -241,7 +241,11 @@ def _timeline_options(event: tuple[tuple[str, float], ...], events_file: Path | 
     from mpmlc.pipeline import TimelineOptions
 
     events = tuple(event) + _read_events_file(events_file, sink)
-    return TimelineOptions(tuple(sorted(events, key=lambda e: e[1])), max_duration)
+    # MPMLC_ESPEAK: the eSpeak NG library to load instead of libespeak-ng.so.1 (a path),
+    # or "none" to estimate speech timing (docs/speech.md)
+    library = os.environ.get("MPMLC_ESPEAK", "libespeak-ng.so.1")
+    return TimelineOptions(tuple(sorted(events, key=lambda e: e[1])), max_duration,
+                           None if library.lower() == "none" else library)
 
 
 def _timeline_flags(func: F) -> F:
@@ -271,17 +275,23 @@ def _timeline_flags(func: F) -> F:
 @click.option("--captions", type=click.Path(dir_okay=False, path_type=Path),
               help="Also write speak/write captions as WebVTT.")
 @click.option("--no-secondary", is_flag=True, help="Leave out breathing and swaying.")
+@click.option("--audio", type=click.Path(dir_okay=False, path_type=Path),
+              help="The WAV of the agents' speech (default: beside the glTF, "
+              "<output stem>.wav, when the document speaks).")
+@click.option("--no-audio", is_flag=True, help="Write no audio track.")
 @_report_options
 def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
          event: tuple[tuple[str, float], ...], events_file: Path | None, max_duration: float,
          fps: float, tolerance: float, trace: Path | None, captions: Path | None,
-         no_secondary: bool, **common: Any) -> None:
+         no_secondary: bool, audio: Path | None, no_audio: bool, **common: Any) -> None:
     """Compile a presentation into a glTF 2.0 animation (.glb or .gltf)."""
     from mpmlc.pipeline import BakeOptions, FrontOptions, bake as run_bake
 
     report = _make_report(**common)
     if output.suffix.lower() not in (".glb", ".gltf"):
         raise click.BadParameter(f"'{output}' must end in .glb or .gltf", param_hint="-o")
+    if audio is not None and audio.suffix.lower() != ".wav":
+        raise click.BadParameter(f"'{audio}' must end in .wav", param_hint="--audio")
     _terminate_as_interrupt()
 
     def body(sink: Sink) -> None:
@@ -289,7 +299,7 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
         if sink.has_errors:
             return
         options = BakeOptions(output, fps, tolerance, trace, captions, not no_secondary,
-                              timeline)
+                              timeline=timeline, audio=audio, no_audio=no_audio)
         with _progress(report) as progress:
             run_bake(file, FrontOptions(tuple(resource_dirs)), options, sink, progress)
     _run(report, body)

@@ -32,6 +32,8 @@ class FrontOptions:
 class TimelineOptions:
     events: tuple[tuple[str, float], ...] = ()  # (perception, seconds) from outside
     max_duration: float = 3600.0
+    # the eSpeak NG library to load; None: estimate speech timing, no audio
+    speech_library: str | None = "libespeak-ng.so.1"
 
 
 @dataclass(frozen=True)
@@ -42,6 +44,8 @@ class BakeOptions:
     trace: Path | None = None
     captions: Path | None = None
     secondary: bool = True
+    audio: Path | None = None  # the WAV; None: `<output stem>.wav` when the document speaks
+    no_audio: bool = False
     timeline: TimelineOptions = field(default_factory=TimelineOptions)
 
 

@@ -33,6 +33,9 @@ def _check_options(options: "BakeOptions", sink: Sink) -> bool:
     if options.output.suffix.lower() not in (".glb", ".gltf"):
         sink.error("G501", f"'{options.output}' must end in .glb or .gltf", span)
         return False
+    if options.audio is not None and options.audio.suffix.lower() != ".wav":
+        sink.error("G505", f"'{options.audio}' must end in .wav", Span(str(options.audio)))
+        return False
     if not (math.isfinite(options.fps) and 0.0 < options.fps <= MAX_FPS):
         sink.error("G503", f"--fps must be above 0 and at most {MAX_FPS:g}, not {options.fps}")
         return False
@@ -65,6 +68,7 @@ def render_outputs(timeline: "Timeline", options: "BakeOptions",
     """Every output file's bytes, in memory: [(path, data), ...], glTF first; the values
     in ``secrets`` (password-like properties) are masked in all of them."""
     from mpmlc import __version__
+    from mpmlc.bake.audio import audio_path, audio_wav
     from mpmlc.bake.captions import webvtt
     from mpmlc.bake.evaluate import evaluate_timeline
     from mpmlc.bake.gltf_pack import pack, to_glb, to_gltf
@@ -89,6 +93,11 @@ def render_outputs(timeline: "Timeline", options: "BakeOptions",
                                                  secrets)))
     if options.captions is not None:
         files.append((options.captions, webvtt(timeline, secrets)))
+    wav = audio_path(timeline, options)
+    if wav is not None:
+        sound = audio_wav(timeline)
+        assert sound is not None  # audio_path said there is sound
+        files.append((wav, sound))
     return files
 
 
@@ -100,6 +109,7 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
     and no output file was created or changed.
     """
     from mpmlc.bake.atomic import write_all
+    from mpmlc.bake.audio import audio_path
 
     if not _check_options(options, sink):
         return False
@@ -123,6 +133,10 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
         target = Path(exc.filename) if exc.filename else options.output
         sink.error("G500", f"cannot write '{target}': {reason}", Span(str(options.output)))
         return False
+    wav = audio_path(timeline, options)
+    if wav is not None:
+        sink.note("G507", f"wrote the audio track '{wav}' ({timeline.duration:.2f} s, "
+                  f"{timeline.synthesiser})", Span(str(wav)))
     if progress is not None:
         progress(1.0)
     return True

@@ -19,6 +19,7 @@ def trace_document(timeline: Timeline, fps: float, version: str) -> dict[str, An
         "generator": f"mpmlc {version}",
         "duration": round(float(timeline.duration), 6),
         "fps": float(fps),
+        "synthesiser": timeline.synthesiser,
         "entities": [t.entity.name for t in timeline.tracks],
         "props": [e.name for e in timeline.static_entities],
         "events": timeline.trace_json(),

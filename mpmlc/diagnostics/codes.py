@@ -74,6 +74,8 @@ _TABLE: tuple[tuple[str, str, str, str], ...] = (
     ("T306", "vital-delay", "note", "an interruption delayed by a vital phase"),
     ("T307", "skipped-verb", "warning", "an action with an unknown verb, skipped"),
     ("T308", "sync-point-cut", "note", "an action synced to a word that an interruption cut from its speech, skipped"),
+    ("T309", "unknown-voice", "warning", "a voice that is neither an eSpeak NG voice nor a published voice name; the agent's default is used"),
+    ("T310", "no-synthesiser", "warning", "eSpeak NG cannot be loaded: speech timing is estimated and the bake is silent"),
     # --- LPxxx: motion libraries (spec/library.md) ---------------------------------------
     ("LP001", "library-schema", "error", "the library file is not valid against schema/motion-library.xsd"),
     ("LP002", "footage-unreadable", "error", "a footage file is missing, unreadable, not glTF/BVH, or lacks the named animation"),
@@ -98,6 +100,9 @@ _TABLE: tuple[tuple[str, str, str, str], ...] = (
     ("G502", "nothing-to-bake", "error", "no human entity with a skeleton to animate"),
     ("G503", "bad-option", "error", "an option value that is out of range (fps, tolerance)"),
     ("G504", "bake-too-large", "error", "a bake of more joint-frames than memory allows (a long timeline at a high --fps)"),
+    ("G505", "bad-audio-name", "error", "an --audio path that is not .wav"),
+    ("G506", "no-mouth", "note", "a character that speaks but has neither mouth morph targets nor a jaw bone: no lip sync"),
+    ("G507", "audio-written", "note", "where the bake wrote the audio track (shown with -v)"),
 )
 
 CODES: dict[str, Code] = {row[0]: Code(*row) for row in _TABLE}

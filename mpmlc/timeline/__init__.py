@@ -72,6 +72,7 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
 def build_timeline(document: Document, libraries: dict[Path, Library],
                    options: "TimelineOptions", sink: Sink) -> Timeline | None:
     """Simulate `document` with the outside `options.events`; None on a timeline error."""
+    from mpmlc.speech.synth import Speech
     from mpmlc.timeline.scheduler import plan
 
     declared = {p.name for p in document.perceptions}
@@ -85,7 +86,12 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
     if bad or not check_sync_cycles(document, sink):
         return None
     events = tuple(sorted(options.events, key=lambda e: e[1]))
-    scheduler, duration = plan(document, libraries, options.max_duration, sink, events)
+    speech = Speech.for_document(document, sink, options.speech_library)
+    try:
+        scheduler, duration = plan(document, libraries, options.max_duration, sink, events,
+                                   speech)
+    finally:
+        speech.close()
     if scheduler.failed:
         return None
     tracks = []
@@ -97,6 +103,12 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
         tracks.append(EntityTrack(entity, body.library, body.segments(duration, curves), curves))
     animated = {t.entity.name for t in tracks}
     static = tuple(e for e in document.entities if e.name not in animated)
-    trace = tuple(sorted(scheduler.events, key=lambda e: e.time))
+    voices = [TraceEvent(0.0, v.entity, "voice", None, None,
+                         {"voice": v.voice.name, "wpm": v.rate, "pitch": v.voice.pitch,
+                          "origin": v.voice.origin, "synthesiser": speech.label})
+              for v in speech.voices.values()]
+    trace = tuple(voices + sorted(scheduler.events, key=lambda e: e.time))
     captions = tuple(sorted(scheduler.captions, key=lambda c: c.start))
-    return Timeline(duration, tuple(tracks), trace, captions, static)
+    utterances = tuple(sorted(scheduler.utterances, key=lambda u: (u.start, u.entity)))
+    return Timeline(duration, tuple(tracks), trace, captions, static, utterances,
+                    speech.label if speech.voices else "")

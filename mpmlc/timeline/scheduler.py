@@ -16,7 +16,7 @@ language spec is silent:
   A running task is never suspended by one of equal priority; a suspended task resumes
   as soon as nothing of equal or higher priority that shares an entity runs.
 - Suspension: the task's gestures in their essential part go to rest (body.py), its
-  speech stops at the end of the word being said (at once in a pause), a `wait` is
+  speech stops at once (its audio faded out, speech/mixer.py), a `wait` is
   dropped, a state ramp goes on (state is not the body). Actions scheduled but not yet
   begun go back to pending. On resumption the task goes on with its next action; an
   action synced to a word the cut speech never said is skipped (note T308, trace
@@ -67,9 +67,11 @@ from mpmlc.front.model import Action, Document, Task
 from mpmlc.library.types import Library
 from mpmlc.motion.shepard import shepard_weights
 from mpmlc.timeline.body import Body, GestureRequest, Listener
-from mpmlc.timeline.speech import SpeechTiming, word_timings
+from mpmlc.speech.estimate import SpeechTiming
+from mpmlc.speech.worker import Synthesis
+from mpmlc.speech.synth import Speech
 from mpmlc.timeline.state import StateStore, adverb_spec
-from mpmlc.timeline.types import Caption, TraceEvent
+from mpmlc.timeline.types import Caption, Spoken, TraceEvent
 
 STORM_LIMIT = 1000
 EVENT_BUDGET = 2_000_000
@@ -87,6 +89,7 @@ class ActionRun:
     end: float | None = None
     predicted_end: float | None = None
     words: SpeechTiming | None = None
+    audio: Synthesis | None = None
     token: int = 0
     cut: bool = False  # abandoned or truncated by a suspension
     request: GestureRequest | None = None
@@ -224,9 +227,11 @@ def _number(value: Any, default: float) -> float:
 
 class Scheduler:
     def __init__(self, document: Document, libraries: dict[Any, Library], max_duration: float,
-                 sink: Sink, hints: dict[tuple[str, int, int], tuple[float, float]] | None = None
-                 ) -> None:
+                 sink: Sink, hints: dict[tuple[str, int, int], tuple[float, float]] | None = None,
+                 speech: Speech | None = None) -> None:
         self.doc = document
+        self.speech = speech if speech is not None else Speech(None, {})
+        self.utterances: list[Spoken] = []
         # aligned gestures' (sync point, begin time) from an earlier pass (`plan`)
         self.hints = hints or {}
         self.activations: dict[str, int] = {}
@@ -431,7 +436,7 @@ class Scheduler:
                 a.token += 1
                 a.cut = True
             elif a.status == "running" and a.verb == "speak" and a.words is not None:
-                cut = self._word_boundary(a.words, t, a.predicted_end or t)
+                cut = t  # the audio stops here, faded (speech/mixer.py)
                 a.cut = True
                 a.token += 1
                 a.predicted_end = cut
@@ -444,13 +449,6 @@ class Scheduler:
                 a.cut = True
                 a.token += 1
                 self.end_action(a, t)
-
-    @staticmethod
-    def _word_boundary(words: SpeechTiming, t: float, end: float) -> float:
-        for s, e in zip(words.starts, words.ends):
-            if s <= t < e:
-                return e
-        return t if t < end else end
 
     def finish_if_done(self, r: TaskRun, t: float) -> None:
         if r.state != "done" and r.first_open() == len(r.actions):
@@ -797,8 +795,10 @@ class Scheduler:
             text = text if isinstance(text, str) else ""
             seconds = _arg(a.action, "seconds", 1)
             sec = _number(seconds, -1.0) if seconds is not None else None
-            timing = word_timings(text, rate, sec if sec is not None and sec >= 0 else None)
-            a.words = timing.shifted(t)
+            said = self.speech.say(who, text, sec if sec is not None and sec >= 0 else None,
+                                   rate)
+            timing = said.timing
+            a.words, a.audio = timing.shifted(t), said.audio
             a.predicted_end = t + timing.duration
             self.voice_free[who] = a.predicted_end
             self.trace(t, who, "speak", r.task.name, a.label, text=text,
@@ -862,6 +862,7 @@ class Scheduler:
                            index=i + 1, word=w.words[i])
             text = " ".join(w.words[i] for i in spoken)
             self.captions.append(Caption(a.start, t, a.receiver, text, "speak"))
+            self.utterances.append(Spoken(a.receiver, a.start, t, a.audio, a.cut))
             if a.cut:
                 interrupted = True
         if log:
@@ -956,7 +957,8 @@ def _same_hints(a: dict[Any, tuple[float, float]], b: dict[Any, tuple[float, flo
 
 
 def plan(document: Document, libraries: dict[Any, Library], max_duration: float, sink: Sink,
-         events: tuple[tuple[str, float], ...]) -> tuple[Scheduler, float]:
+         events: tuple[tuple[str, float], ...], speech: Speech | None = None
+         ) -> tuple[Scheduler, float]:
     """Simulate in passes (at most MAX_PASSES) so that aligned gestures can begin before
     their sync point is known: each pass begins them at the times the previous pass
     found (`next_hints`), until those times are a fixed point (to CONVERGED s) or every
@@ -968,7 +970,7 @@ def plan(document: Document, libraries: dict[Any, Library], max_duration: float,
     best_error = math.inf
     for _ in range(MAX_PASSES):
         own = Sink(redact=sink.redact)
-        scheduler = Scheduler(document, libraries, max_duration, own, hints)
+        scheduler = Scheduler(document, libraries, max_duration, own, hints, speech)
         duration = scheduler.run(events)
         if scheduler.failed:
             if best is None:

@@ -18,6 +18,7 @@ import numpy as np
 
 from mpmlc.front.model import Entity
 from mpmlc.library.types import Library
+from mpmlc.speech.worker import Synthesis
 
 
 class Segment(Protocol):
@@ -112,6 +113,19 @@ class Caption:
 
 
 @dataclass(frozen=True)
+class Spoken:
+    """One utterance as it was said: by `entity` from `start` to `end` (seconds of the
+    presentation; `end` before `start + audio.duration` when an interruption cut it), its
+    audio and phonemes (`audio` None when speech was estimated)."""
+
+    entity: str
+    start: float
+    end: float
+    audio: Synthesis | None
+    cut: bool = False
+
+
+@dataclass(frozen=True)
 class EntityTrack:
     """Everything bake needs for one animated entity."""
 
@@ -128,6 +142,8 @@ class Timeline:
     events: tuple[TraceEvent, ...]
     captions: tuple[Caption, ...]
     static_entities: tuple[Entity, ...] = ()
+    utterances: tuple[Spoken, ...] = ()  # in time order
+    synthesiser: str = ""  # "eSpeak NG 1.51", "estimate", or "" when nobody speaks
 
     def trace_json(self) -> list[dict[str, Any]]:
         return [e.to_json() for e in self.events]

@@ -5,7 +5,9 @@ field subsets; `time` exact within 1e-6, or "@NAME+x" relative to the time of th
 expectation called NAME), `absent` (subsets that must not match), `diagnostics` (the
 exact list of codes, when given), `transitions` (their count), `captions`.
 The documents run with the synthetic library of synth.py (their motions resource is a
-placeholder; the front end checks names against the same synthetic declaration).
+placeholder; the front end checks names against the same synthetic declaration), and
+with estimated speech timing (mpmlc/speech/estimate.py), so that the times in the .json
+files can be worked out by hand; tests/speech checks the synthesised timing.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ def run_case(path: Path, events: tuple[tuple[str, float], ...] = ()) -> tuple[Ti
     assert doc is not None, sink.diagnostics
     assert not sink.has_errors, sink.diagnostics
     libraries = {e.library_path: LIB for e in doc.entities if e.library_path is not None}
-    return build_timeline(doc, libraries, TimelineOptions(events), sink), sink
+    return build_timeline(doc, libraries, TimelineOptions(events, speech_library=None), sink), sink
 
 
 def _matches(event: dict[str, Any], pattern: dict[str, Any], times: dict[str, float]) -> bool:

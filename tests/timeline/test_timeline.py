@@ -21,7 +21,8 @@ SYNTH = synthetic_library()
 
 def build(doc, events=(), max_duration=3600.0):  # type: ignore[no-untyped-def]
     sink = Sink()
-    tl = build_timeline(doc, {LIB: SYNTH}, TimelineOptions(tuple(events), max_duration), sink)
+    tl = build_timeline(doc, {LIB: SYNTH}, TimelineOptions(tuple(events), max_duration,
+                                                              speech_library=None), sink)
     return tl, sink
 
 
@@ -133,7 +134,7 @@ def test_literal_wins_over_binding() -> None:
     assert seg.adverb_values(np.array([0.0, 5.0]))[:, 0].tolist() == [0.75, 0.75]
 
 
-def test_speech_stops_at_the_next_word_boundary_and_voice_is_shared() -> None:
+def test_speech_stops_at_the_interruption_and_voice_is_shared() -> None:
     yuki = agent("yuki")
     doc = document([yuki], [
         task("talk", act('yuki.speak("one two three four five six")', id="s"),
@@ -143,13 +144,14 @@ def test_speech_stops_at_the_next_word_boundary_and_voice_is_shared() -> None:
     tl, sink = build(doc, (("p", 0.5),))
     assert tl is not None
     caps = [(round(c.start, 6), round(c.end, 6), c.text) for c in tl.captions]
-    # 0.4 s a word at 150 wpm: at 0.5 s word 2 is being said, it ends at 0.8 s
-    assert (0.0, 0.8, "one two") in caps
-    assert (0.8, 1.2, "stop") in caps
+    # 0.4 s a word at 150 wpm: at 0.5 s word 2 is being said; the speech stops there
+    # (its audio fades out, tests/speech), and "stop" takes the voice at once
+    assert (0.0, 0.5, "one two") in caps
+    assert (0.5, 0.9, "stop") in caps
     ends = [e for e in tl.events if e.event == "end" and e.action == "s"]
-    assert len(ends) == 1 and abs(ends[0].time - 0.8) < 1e-9 and ends[0].detail["interrupted"]
+    assert len(ends) == 1 and abs(ends[0].time - 0.5) < 1e-9 and ends[0].detail["interrupted"]
     resumed = [e.time for e in tl.events if e.event == "resumed"]
-    assert resumed and abs(resumed[0] - 1.2) < 1e-9
+    assert resumed and abs(resumed[0] - 0.9) < 1e-9
 
 
 def test_bad_outside_event_is_T304() -> None:

@@ -1,4 +1,4 @@
-"""Speech timing: when each word of a `speak` is said (language.md section 3).
+"""Estimated speech timing, when eSpeak NG is missing (language.md section 3).
 
 - Words are the whitespace-separated tokens of the text.
 - Speaking time is `N * 60 / speech_rate` seconds for `N` words; each word's share of it
@@ -61,7 +61,7 @@ class SpeechTiming:
     ends: tuple[float, ...]
     duration: float
 
-    def shifted(self, offset: float) -> "SpeechTiming":
+    def shifted(self, offset: float) -> SpeechTiming:
         return SpeechTiming(self.words, tuple(s + offset for s in self.starts),
                             tuple(e + offset for e in self.ends), self.duration)
 

@@ -1,0 +1,9 @@
+"""Speech: the voices of the agents, their words' times and audio, and lip sync.
+
+Between the front end and the timeline: the scheduler asks `Speech.say` (synth.py) how
+long each `speak` lasts and when its words begin; the bake mixes the utterances' audio
+into the presentation's WAV (mixer.py) and turns their phonemes into mouth shapes
+(visemes.py). espeak.py is the ctypes binding to eSpeak NG; voices.py picks the voices;
+estimate.py is the fallback timing when the library is missing. Imports numpy, the
+diagnostics and the front end's model only.
+"""
