@@ -125,6 +125,15 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
                    f"above the limit of {MAX_JOINT_FRAMES:.0e}",
                    hint="lower --fps, or bake a shorter presentation")
         return False
+    from mpmlc.bake.gltf_writer import lip_sync
+
+    speaking = {u.entity for u in timeline.utterances if u.audio is not None}
+    for track in timeline.tracks:
+        if track.entity.name in speaking and lip_sync(track) is None:
+            sink.note("G506", f"{track.entity.name} speaks but its character has neither "
+                      "mouth morph targets nor a jaw bone: no lip sync", track.entity.span,
+                      hint="name morph targets after the visemes aa, ih, ou, ee, oh, closed "
+                      "(docs/speech.md), or give the skeleton a jaw joint")
     files = render_outputs(timeline, options, progress, frozenset(sink.redact))
     try:
         write_all(files)

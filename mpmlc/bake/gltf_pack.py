@@ -35,6 +35,7 @@ class Accessor:
     type: str  # SCALAR, VEC3, VEC4, MAT4
     target: int | None = None  # ARRAY_BUFFER / ELEMENT_ARRAY_BUFFER for mesh data
     bounds: bool = False  # write min/max (required for POSITION and animation inputs)
+    sparse: bool = False  # write only the non-zero rows (a morph target), glTF 3.6.2.3
 
 
 @dataclass(eq=False)
@@ -49,6 +50,8 @@ class Mesh:
     attributes: dict[str, Accessor]  # POSITION, NORMAL, JOINTS_0, WEIGHTS_0
     indices: Accessor
     material: Material
+    targets: list[Accessor] = field(default_factory=list)  # morph target POSITION deltas
+    target_names: list[str] = field(default_factory=list)
 
 
 @dataclass(eq=False)
@@ -73,7 +76,7 @@ class Skin:
 @dataclass(eq=False)
 class Channel:
     node: Node
-    path: str  # rotation | translation
+    path: str  # rotation | translation | weights
     input: Accessor
     output: Accessor
 
@@ -140,7 +143,10 @@ def pack(scene: Scene) -> tuple[pygltflib.GLTF2, bytes]:
             return by_object[id(acc)]
         data = np.ascontiguousarray(acc.data)
         raw = data.tobytes()
-        key = (raw, acc.type, data.dtype.str, acc.target, acc.bounds)
+        key = (raw, acc.type, data.dtype.str, acc.target, acc.bounds, acc.sparse)
+        if key not in by_content and acc.sparse:
+            accessors.append(sparse(data, acc.type))
+            by_content[key] = len(accessors) - 1
         if key not in by_content:
             while len(blob) % 4:
                 blob.append(0)
@@ -157,12 +163,42 @@ def pack(scene: Scene) -> tuple[pygltflib.GLTF2, bytes]:
         by_object[id(acc)] = by_content[key]
         return by_object[id(acc)]
 
+    def view(raw: bytes) -> int:
+        while len(blob) % 4:
+            blob.append(0)
+        views.append(pygltflib.BufferView(buffer=0, byteOffset=len(blob), byteLength=len(raw)))
+        blob.extend(raw)
+        return len(views) - 1
+
+    def sparse(data: np.ndarray, kind: str) -> pygltflib.Accessor:
+        """Zeros but at the non-zero rows: no buffer view, a sparse substitution."""
+        flat = data.reshape(data.shape[0], -1)
+        rows = np.flatnonzero(np.any(flat != 0, axis=1))
+        out = pygltflib.Accessor(componentType=_COMPONENT[data.dtype], count=int(data.shape[0]),
+                                 type=kind, byteOffset=None,
+                                 min=_floats(np.minimum(flat.min(axis=0), 0)),
+                                 max=_floats(np.maximum(flat.max(axis=0), 0)))
+        if rows.size:
+            out.sparse = pygltflib.Sparse(
+                count=int(rows.size),
+                indices=pygltflib.AccessorSparseIndices(
+                    bufferView=view(rows.astype(np.uint32).tobytes()),
+                    componentType=pygltflib.UNSIGNED_INT),
+                values=pygltflib.AccessorSparseValues(
+                    bufferView=view(np.ascontiguousarray(flat[rows]).tobytes())))
+        return out
+
     gl_meshes = []
     for mesh in meshes.items:
         attributes = pygltflib.Attributes(**{k: accessor(v) for k, v in mesh.attributes.items()})
-        gl_meshes.append(pygltflib.Mesh(name=mesh.name, primitives=[pygltflib.Primitive(
-            attributes=attributes, indices=accessor(mesh.indices),
-            material=materials(mesh.material), mode=pygltflib.TRIANGLES)]))
+        targets = [pygltflib.Attributes(POSITION=accessor(t)) for t in mesh.targets]
+        gl_meshes.append(pygltflib.Mesh(
+            name=mesh.name, primitives=[pygltflib.Primitive(
+                attributes=attributes, indices=accessor(mesh.indices),
+                material=materials(mesh.material), mode=pygltflib.TRIANGLES,
+                targets=targets or [])],
+            weights=[0.0] * len(targets) if targets else None,
+            extras={"targetNames": list(mesh.target_names)} if targets else {}))
     gl_skins = [pygltflib.Skin(name=s.name, inverseBindMatrices=accessor(s.inverse_bind),
                                skeleton=nodes(s.skeleton), joints=[nodes(j) for j in s.joints])
                 for s in skins.items]

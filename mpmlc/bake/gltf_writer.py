@@ -12,7 +12,9 @@ Layout of a bake (one scene):
 - per static entity (a prop) an empty node at its place, with its metadata;
 - one animation, ``presentation``: per entity a LINEAR rotation channel for every joint
   that leaves its rest rotation, and a translation channel for the root joint when it
-  moves; float32 unit quaternions, sign-continuous; shared key-time accessors;
+  moves; float32 unit quaternions, sign-continuous; shared key-time accessors; per
+  character with morph targets (lip sync, blinks: bake/mouth.py) a `weights` channel of
+  its mesh node, every frame;
 - the timeline (trace events) and captions in the scene's ``extras.mpmlc``.
 """
 
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -30,10 +33,12 @@ from mpmlc.bake.figure import capsule_figure, inverse_bind_matrices
 from mpmlc.bake.gltf_pack import (Accessor, Animation, Channel, Material, Mesh, Node, Scene,
                                   Skin)
 from mpmlc.bake.keys import reduce_rotation_keys, reduce_translation_keys
+from mpmlc.bake.mouth import (has_visemes, jaw_joint, jaw_rotations, morph_weights,
+                              morph_weights_channel)
 from mpmlc.front.model import Entity
 from mpmlc.library.types import Skeleton, SkinnedMesh
 from mpmlc.motion import quat
-from mpmlc.timeline.types import Timeline
+from mpmlc.timeline.types import EntityTrack, Timeline
 
 _STILL = 1e-7  # radians / metres: a channel that never leaves rest by more is not written
 _COARSE_STEP = 16  # frames between the first look at each joint's angle from rest
@@ -119,10 +124,13 @@ def build_mesh(name: str, mesh: SkinnedMesh) -> Mesh:
                              pygltflib.ARRAY_BUFFER),
         "WEIGHTS_0": Accessor(weights.astype(np.float32), "VEC4", pygltflib.ARRAY_BUFFER),
     }
+    targets = [Accessor(np.ascontiguousarray(t), "VEC3", bounds=True, sparse=True)
+               for t in mesh.morph_positions] if mesh.morph_positions is not None else []
     return Mesh(name=name, attributes=attributes,
                 indices=Accessor(np.asarray(mesh.indices, dtype=np.uint32), "SCALAR",
                                  pygltflib.ELEMENT_ARRAY_BUFFER),
-                material=build_material(name, mesh))
+                material=build_material(name, mesh), targets=targets,
+                target_names=list(mesh.morph_names) if targets else [])
 
 
 def build_skin(name: str, skeleton: Skeleton, joints: list[Node], mesh: SkinnedMesh) -> Skin:
@@ -154,7 +162,8 @@ def model_mesh(entity: Entity, skeleton: Skeleton) -> SkinnedMesh | None:
     mesh = model.mesh
     return SkinnedMesh(mesh.positions, mesh.normals,
                        remap[np.asarray(mesh.joints, dtype=np.int64)].astype(np.uint16),
-                       mesh.weights, mesh.indices, inverse, mesh.base_color)
+                       mesh.weights, mesh.indices, inverse, mesh.base_color,
+                       mesh.morph_names, mesh.morph_positions)
 
 
 def body_mesh(baked: BakedTrack) -> SkinnedMesh:
@@ -164,6 +173,16 @@ def body_mesh(baked: BakedTrack) -> SkinnedMesh:
         return skeleton.mesh
     from_model = model_mesh(baked.track.entity, skeleton)
     return from_model if from_model is not None else capsule_figure(skeleton)
+
+
+def lip_sync(track: EntityTrack) -> str | None:
+    """How the track's character moves its mouth: "morph" (viseme targets), "jaw", or
+    None (neither; the bake notes it, G506)."""
+    skeleton = track.library.skeleton
+    mesh = skeleton.mesh if skeleton.mesh is not None else model_mesh(track.entity, skeleton)
+    if has_visemes(mesh):
+        return "morph"
+    return "jaw" if jaw_joint(skeleton) is not None else None
 
 
 class _Times:
@@ -252,10 +271,18 @@ def build_scene(timeline: Timeline, baked: Sequence[BakedTrack], fps: float, tol
                           children=[joints[entry.skeleton.root]],
                           extras={"mpmlc": entity_metadata(entity)}))
         mesh = body_mesh(entry)
-        bodies.append(Node(name=f"{entity.name}_body", mesh=build_mesh(f"{entity.name}_body", mesh),
-                           skin=build_skin(entity.name, entry.skeleton, joints, mesh)))
+        body = Node(name=f"{entity.name}_body", mesh=build_mesh(f"{entity.name}_body", mesh),
+                    skin=build_skin(entity.name, entry.skeleton, joints, mesh))
+        bodies.append(body)
         assert times is not None
+        if not has_visemes(mesh):  # lip sync by the jaw, where there is one
+            entry = replace(entry, rotations=jaw_rotations(
+                timeline, entity.name, entry.skeleton, entry.times, entry.rotations))
         channels.extend(build_channels(entry, joints, times, tolerance))
+        if mesh.morph_names and mesh.morph_positions is not None:
+            weights = morph_weights(timeline, entity.name, mesh.morph_names, entry.times)
+            channels.append(morph_weights_channel(body, times.get(
+                np.arange(entry.times.shape[0])), weights))
     for entity in timeline.static_entities:
         translation, rotation = placement(entity)
         roots.append(Node(name=entity.name, translation=translation, rotation=rotation,

@@ -81,6 +81,13 @@ def _object(cls: Any, value: Any) -> Any:
                 raise _Unsure
             kwargs[key] = dict(item)
             continue
+        if key == "targets" and cls.__name__ == "Primitive":
+            # morph targets: from_json leaves them dicts of accessor indices too
+            if type(item) is not list or any(type(t) is not dict or any(
+                    type(v) is not int for v in t.values()) for t in item):
+                raise _Unsure
+            kwargs[key] = [dict(t) for t in item]
+            continue
         kwargs[key] = _decode(fields[key], item)
     return cls(**kwargs)
 

@@ -172,6 +172,9 @@ def _mesh(gf: GltfFile, skin_index: int, skin: object, remap: np.ndarray,
             not 0 <= mesh_node.mesh < len(meshes):
         return None
     parts = {"positions": [], "normals": [], "joints": [], "weights": [], "indices": []}
+    extras = getattr(meshes[mesh_node.mesh], "extras", None) or {}
+    names = extras.get("targetNames") if isinstance(extras, dict) else None
+    morphs: list[np.ndarray] = []  # per primitive (T, nv, 3)
     base = 0
     color = (0.8, 0.6, 0.5, 1.0)
     for k, prim in enumerate(meshes[mesh_node.mesh].primitives or []):
@@ -200,6 +203,7 @@ def _mesh(gf: GltfFile, skin_index: int, skin: object, remap: np.ndarray,
         parts["joints"].append(remap[jnt])
         parts["weights"].append(wgt)
         parts["indices"].append(idx + base)
+        morphs.append(_targets(gf, prim, nv, what))
         base += nv
         if k == 0 and isinstance(prim.material, int) and \
                 0 <= prim.material < len(gf.doc.materials or []):
@@ -217,10 +221,37 @@ def _mesh(gf: GltfFile, skin_index: int, skin: object, remap: np.ndarray,
             raise GltfError(f"skin {skin_index}: inverseBindMatrices has the wrong shape")
         inverse[remap] = ibm
     cat = {k: np.concatenate(v) for k, v in parts.items()}
+    targets = len(morphs[0]) if morphs else 0
+    morph_names: tuple[str, ...] = ()
+    morph_positions = None
+    # glTF: every primitive of a mesh has the same number of targets; named ones only
+    if targets and all(len(m) == targets for m in morphs) and isinstance(names, list) \
+            and len(names) == targets and all(isinstance(n, str) for n in names):
+        morph_names = tuple(names)
+        morph_positions = np.concatenate(morphs, axis=1).astype(np.float32)
     return SkinnedMesh(cat["positions"].astype(np.float32), cat["normals"].astype(np.float32),
                        cat["joints"].astype(np.uint16), cat["weights"].astype(np.float32),
                        cat["indices"].astype(np.uint32),
-                       inverse.reshape(count, 4, 4).astype(np.float32), color)
+                       inverse.reshape(count, 4, 4).astype(np.float32), color,
+                       morph_names, morph_positions)
+
+
+def _targets(gf: GltfFile, prim: object, count: int, what: str) -> np.ndarray:
+    """A primitive's morph target position deltas, (T, count, 3) float64 (a target
+    without POSITION moves nothing)."""
+    out = []
+    for k, target in enumerate(getattr(prim, "targets", None) or []):
+        index = getattr(target, "POSITION", None)
+        if index is None and isinstance(target, dict):
+            index = target.get("POSITION")
+        if index is None:
+            out.append(np.zeros((count, 3)))
+            continue
+        delta = read_accessor(gf, index, f"{what} target {k}")
+        if delta.shape != (count, 3) or not np.all(np.isfinite(delta)):
+            raise GltfError(f"{what}: morph target {k} does not match the vertices")
+        out.append(delta)
+    return np.array(out).reshape(len(out), count, 3)
 
 
 def read_skeleton(path: Path, scale: float, sink: Sink, span: Span,

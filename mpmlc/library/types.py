@@ -23,7 +23,8 @@ class SkinnedMesh:
     positions/normals (V, 3) float32, joints (V, 4) uint16 (skeleton joint indices),
     weights (V, 4) float32, indices (I,) uint32, inverse_bind (J, 4, 4) float32
     column-major as glTF stores them, material: a glTF pbrMetallicRoughness base colour
-    per primitive is enough for the bundled character.
+    per primitive is enough for the bundled character; morph targets (position deltas)
+    for lip sync and blinks.
     """
 
     positions: np.ndarray
@@ -33,6 +34,10 @@ class SkinnedMesh:
     indices: np.ndarray
     inverse_bind: np.ndarray
     base_color: tuple[float, float, float, float] = (0.8, 0.6, 0.5, 1.0)
+    # morph targets: their names (mesh extras targetNames) and position deltas
+    # (T, V, 3) float32; none when the mesh has no targets
+    morph_names: tuple[str, ...] = ()
+    morph_positions: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

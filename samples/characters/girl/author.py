@@ -7,7 +7,9 @@ Run from the repository root::
 It writes, byte-identically on every run, into ``mpmlc/resources/girl/`` (or OUT_DIR):
 
 - ``girl.glb``: a 52-joint humanoid skeleton with VRM-style bone names, one skin and a
-  rigidly skinned low-poly body (ellipsoids per bone), four materials, no animation;
+  rigidly skinned low-poly body (ellipsoids per bone), four materials, morph targets for the mouth
+  (`aa`, `ih`, `ou`, `ee`, `oh`, `closed`: the visemes of mpmlc's lip sync) and `blink`,
+  no animation;
 - ``footage.glb``: the same skeleton nodes (same names and rest TRS) with one animation per
   library sample (LINEAR samplers, rotation channels, float32);
 - ``library.xml``: the motion library (``spec/library.md``) that annotates the footage;
@@ -708,6 +710,22 @@ class Part:
     pos: np.ndarray
     nrm: np.ndarray
     tri: np.ndarray
+    role: str = ""  # "mouth" / "eye": the parts the morph targets move
+    centre: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+# Morph targets (mouth shapes named after mpmlc's visemes, docs/speech.md, and a blink):
+# per target, the part it moves and that part's scale about its centre (x, y, z) and
+# offset (metres). The mouth is a flat dark ellipsoid: open vowels stretch it down.
+MORPHS: tuple[tuple[str, str, tuple[float, float, float], tuple[float, float, float]], ...] = (
+    ("aa", "mouth", (0.95, 4.2, 1.0), (0.0, -0.008, 0.0)),
+    ("ih", "mouth", (1.1, 2.2, 1.0), (0.0, -0.003, 0.0)),
+    ("ou", "mouth", (0.55, 2.4, 1.2), (0.0, -0.003, 0.003)),
+    ("ee", "mouth", (1.3, 1.8, 1.0), (0.0, -0.002, 0.0)),
+    ("oh", "mouth", (0.75, 3.4, 1.1), (0.0, -0.006, 0.002)),
+    ("closed", "mouth", (1.05, 0.3, 1.0), (0.0, 0.0, 0.0)),
+    ("blink", "eye", (1.05, 0.08, 1.0), (0.0, -0.004, 0.0)),
+)
 
 
 def ellipsoid(joint, material, centre, axes, semi, nu=16, nv=10) -> Part:
@@ -728,7 +746,8 @@ def ellipsoid(joint, material, centre, axes, semi, nu=16, nv=10) -> Part:
                 tri.append((a, d, c))
             if i != 0:
                 tri.append((a, c, b))
-    return _oriented(Part(joint, material, pos, nrm, np.array(tri)))
+    return _oriented(Part(joint, material, pos, nrm, np.array(tri),
+                          centre=np.asarray(centre, float)))
 
 
 def frustum(joint, material, y0, r0, y1, r1, depth=0.8, nu=24) -> Part:
@@ -778,10 +797,12 @@ def body_parts() -> list[Part]:
     for s in (1.0, -1.0):
         parts.append(ellipsoid("head", "dark", (0.031 * s, 1.522, 0.094), np.eye(3),
                                (0.011, 0.013, 0.008), 10, 6))
+        parts[-1].role = "eye"
         parts.append(ellipsoid("head", "hair", (0.032 * s, 1.551, 0.093), rotvec(Z * 0.15 * s),
                                (0.02, 0.004, 0.006), 8, 4))
     parts.append(ellipsoid("head", "dark", (0, 1.466, 0.097), np.eye(3), (0.018, 0.005, 0.006),
                            10, 4))
+    parts[-1].role = "mouth"
     parts.append(ellipsoid("head", "skin", (0, 1.495, 0.105), np.eye(3), (0.011, 0.018, 0.012),
                            8, 6))
     parts.append(frustum("hips", "dress", 0.98, 0.14, 0.60, 0.215, 0.8))
@@ -837,6 +858,32 @@ class Builder:
         self.g.accessors.append(acc)
         return len(self.g.accessors) - 1
 
+    def sparse_vec3(self, moved: tuple[np.ndarray, np.ndarray], count: int) -> int:
+        """A VEC3 float accessor of `count` zeros but at the `moved` (indices, values):
+        a sparse accessor without a buffer view (glTF 3.6.2.3), with its min/max."""
+        index, values = moved
+        values = snap_noise(values).astype(np.float32)
+        acc = G.Accessor(componentType=G.FLOAT, count=count, type=G.VEC3, byteOffset=None,
+                         min=[0.0, 0.0, 0.0], max=[0.0, 0.0, 0.0])
+        if len(index):
+            lo = np.minimum(values.min(axis=0), 0.0)
+            hi = np.maximum(values.max(axis=0), 0.0)
+            acc.min, acc.max = [f32(v) for v in lo], [f32(v) for v in hi]
+            views = []
+            for raw in (index.astype(np.uint16).tobytes(), values.tobytes()):
+                while len(self.blob) % 4:
+                    self.blob.append(0)
+                self.g.bufferViews.append(G.BufferView(buffer=0, byteOffset=len(self.blob),
+                                                       byteLength=len(raw)))
+                self.blob += raw
+                views.append(len(self.g.bufferViews) - 1)
+            acc.sparse = G.Sparse(count=len(index),
+                                  indices=G.AccessorSparseIndices(bufferView=views[0],
+                                                          componentType=G.UNSIGNED_SHORT),
+                                  values=G.AccessorSparseValues(bufferView=views[1]))
+        self.g.accessors.append(acc)
+        return len(self.g.accessors) - 1
+
     def skeleton_nodes(self) -> None:
         for j in JOINTS:
             kids = [INDEX[c.name] for c in JOINTS if c.parent == j.name]
@@ -863,6 +910,21 @@ def world_matrices() -> np.ndarray:
         L[:3, 3] = [f32(v) for v in j.t]
         out[i] = L if j.parent is None else out[INDEX[j.parent]] @ L
     return out
+
+
+def morph_deltas(parts: list[Part], target: str) -> tuple[np.ndarray, np.ndarray]:
+    """(vertex indices (K,), position deltas (K, 3)) of one morph target over `parts`
+    laid end to end, only the vertices it moves."""
+    _, role, scale, offset = next(m for m in MORPHS if m[0] == target)
+    index, delta, base = [], [], 0
+    for p in parts:
+        if p.role == role:
+            index.append(np.arange(base, base + len(p.pos)))
+            delta.append((p.pos - p.centre) * (np.asarray(scale) - 1.0) + np.asarray(offset))
+        base += len(p.pos)
+    if not index:
+        return np.zeros(0, np.int64), np.zeros((0, 3))
+    return np.concatenate(index), np.concatenate(delta)
 
 
 def write_girl(path: Path) -> None:
@@ -903,8 +965,11 @@ def write_girl(path: Path) -> None:
             JOINTS_0=b.accessor(joints, G.UNSIGNED_BYTE, G.VEC4, G.ARRAY_BUFFER),
             WEIGHTS_0=b.accessor(weights, G.FLOAT, G.VEC4, G.ARRAY_BUFFER))
         ia = b.accessor(idx, G.UNSIGNED_SHORT, G.SCALAR, G.ELEMENT_ARRAY_BUFFER)
-        prims.append(G.Primitive(attributes=attrs, indices=ia, material=mi))
-    b.g.meshes.append(G.Mesh(name="girl", primitives=prims))
+        targets = [G.Attributes(POSITION=b.sparse_vec3(morph_deltas(mine, name), base))
+                   for name, *_ in MORPHS]
+        prims.append(G.Primitive(attributes=attrs, indices=ia, material=mi, targets=targets))
+    b.g.meshes.append(G.Mesh(name="girl", primitives=prims, weights=[0.0] * len(MORPHS),
+                             extras={"targetNames": [name for name, *_ in MORPHS]}))
     b.g.nodes.append(G.Node(name="girl_body", mesh=0, skin=0))
     b.g.scenes.append(G.Scene(name="girl", nodes=[0, len(b.g.nodes) - 1]))
     b.g.scene = 0
@@ -973,7 +1038,7 @@ the committed files equal a fresh build).
 
 | file | what |
 |---|---|
-| `girl.glb` | the character: 52 joints with VRM-style names (`hips` is the root), one skin, a rigidly skinned low-poly body (ellipsoids per bone), 4 materials, no animation |
+| `girl.glb` | the character: 52 joints with VRM-style names (`hips` is the root), one skin, a rigidly skinned low-poly body (ellipsoids per bone), 4 materials, 7 morph targets (sparse): the mouth shapes `aa`, `ih`, `ou`, `ee`, `oh`, `closed` (the visemes of docs/speech.md) and `blink`, no animation |
 | `footage.glb` | the same skeleton nodes (same names and rest TRS), one animation per library sample, LINEAR rotation channels |
 | `library.xml` | the motion library (`spec/library.md`): motions, adverbs, phases, samples, boundaries |
 
