@@ -19,7 +19,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 TARGET = ROOT / "docs" / "architecture.md"
 SAMPLE = ROOT / "docs" / "tutorial" / "01_hello.mpml"
-PACKAGES = ("diagnostics", "front", "library", "timeline", "motion", "bake")
+PACKAGES = ("diagnostics", "front", "library", "speech", "timeline", "motion", "bake")
 FRAME_TIME = 1.0  # seconds: the frame whose pose is shown
 
 
@@ -141,7 +141,8 @@ def walkthrough() -> str:
     out.append("### 3. timeline: `Document` + `Library` to `Timeline`\n")
     out.append("`mpmlc.timeline.build_timeline(document, libraries, options, sink)` runs the "
                "reactive schedule (`scheduler`: tasks, priorities, perceptions; `clock`: "
-               "sync references; `speech`: word times; `state`: ramps and bindings; "
+               "sync references; `mpmlc.speech`: voices, word times and audio from eSpeak NG; "
+               "`state`: ramps and bindings; "
                "`body`: what each body does, as segments). Its output describes what "
                "happens when, not poses.\n")
     out.append("```text")

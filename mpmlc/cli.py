@@ -120,7 +120,9 @@ def _emit(report: Report, sink: Sink) -> int:
                 console.print(text, end="")
         else:
             click.echo(plain(blocks), nl=False, err=True)
-        if not report.quiet and ordered:
+        # notes that -v would show do not make a silent run print a summary
+        if not report.quiet and (shown or any(d.severity is not Severity.NOTE
+                                              for d in ordered)):
             click.echo(summary(ordered) + (
                 f" (showing the first {report.max_errors} error{'s' * (report.max_errors != 1)})"
                 if report.max_errors and len(sink.errors) > report.max_errors else ""), err=True)

@@ -48,3 +48,17 @@ def test_bake_never_sees_xml_or_the_front_end() -> None:
             assert name.split(".")[0] not in {"lxml", "xmlschema"}, (path, name)
             if name.startswith("mpmlc.front"):
                 assert name == "mpmlc.front.model", (path, name)
+
+
+def test_speech_imports_numpy_the_diagnostics_and_the_model_only() -> None:
+    """mpmlc/speech sits between the front end and the timeline: it never sees XML, glTF
+    or the timeline's scheduler; serve.py (the worker) imports no numpy, to start fast."""
+    for path in _modules("speech"):
+        for name in _imports(path):
+            top = name.split(".")[0]
+            assert top not in {"lxml", "xmlschema", "pygltflib", "click", "rich"}, (path, name)
+            if top == "mpmlc":
+                assert name.startswith(("mpmlc.speech", "mpmlc.diagnostics",
+                                        "mpmlc.front.model")), (path, name)
+    for module in ("serve.py", "espeak.py"):
+        assert "numpy" not in _imports(PACKAGE / "speech" / module)

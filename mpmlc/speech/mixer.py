@@ -41,7 +41,9 @@ def mix(parts: Iterable[tuple[float, float, np.ndarray, bool]], duration: float,
     [1000, 1000, 1000, 1000, 0, 0]
     """
     total = round(max(duration, 0.0) * rate)
-    track = np.zeros(total, dtype=np.float64)
+    # int32 holds the sum of many int16 voices; a float64 track of 10 minutes would be
+    # 100 MB and its clipped and rounded copies as much again
+    track = np.zeros(total, dtype=np.int32)
     fade = round(FADE * rate)
     for start, end, samples, cut in parts:
         first = round(start * rate)
@@ -53,11 +55,12 @@ def mix(parts: Iterable[tuple[float, float, np.ndarray, bool]], duration: float,
         keep = min(keep, total - first)
         if keep <= 0:
             continue
-        piece = samples[:keep].astype(np.float64)
+        piece = samples[:keep]
         if keep < len(samples):
-            piece = fade_out(piece, fade)
+            piece = np.round(fade_out(piece, fade)).astype(np.int32)
         track[first:first + keep] += piece
-    return np.clip(np.round(track), -32768, 32767).astype(np.int16)
+    np.clip(track, -32768, 32767, out=track)
+    return track.astype(np.int16)
 
 
 def wav_bytes(samples: np.ndarray, rate: int) -> bytes:

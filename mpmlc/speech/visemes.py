@@ -74,26 +74,11 @@ def viseme_of(phoneme: str) -> tuple[str, float] | None:
     return found
 
 
-def _bump(times: np.ndarray, start: float, end: float, weight: float) -> tuple[slice, np.ndarray]:
-    """One phoneme's curve over the sorted `times` it touches: (slice, values)."""
-    length = end - start
-    rise0, fall1 = start - ANTICIPATE, end + LINGER
-    rise1 = min(start + (ATTACK - ANTICIPATE), start + length / 2)
-    fall0 = max(end - (RELEASE - LINGER), start + length / 2)
-    a, b = np.searchsorted(times, [rise0, fall1], side="left")
-    t = times[a:b]
-    up = np.clip((t - rise0) / max(rise1 - rise0, 1e-9), 0.0, 1.0)
-    down = np.clip((fall1 - t) / max(fall1 - fall0, 1e-9), 0.0, 1.0)
-    # a phoneme shorter than its ramps peaks lower: the mouth does not reach each shape
-    peak = weight * min(1.0, length / (ATTACK + RELEASE - ANTICIPATE - LINGER))
-    shape = np.minimum(up, down)
-    return slice(int(a), int(b)), peak * shape * shape * (3.0 - 2.0 * shape)
-
-
 def viseme_weights(phonemes: Iterable[tuple[str, float, float]],
                    times: np.ndarray) -> np.ndarray:
     """`(F, len(VISEMES))` float64 weights at sorted `times` (F,) of phonemes given as
-    (eSpeak NG name, start s, end s), presentation time.
+    (eSpeak NG name, start s, end s), presentation time. Vectorised over the (phoneme,
+    frame) pairs that a phoneme's ramps touch.
 
     >>> w = viseme_weights([("b", 0.0, 0.1), ("a", 0.1, 0.4), ("_", 0.4, 1.0)],
     ...                    np.array([0.25, 0.9]))
@@ -103,13 +88,31 @@ def viseme_weights(phonemes: Iterable[tuple[str, float, float]],
     times = np.asarray(times, dtype=np.float64)
     out = np.zeros((times.shape[0], len(VISEMES)), dtype=np.float64)
     column = {name: i for i, name in enumerate(VISEMES)}
+    rows = []
     for name, start, end in phonemes:
         found = viseme_of(name)
-        if found is None or end <= start:
-            continue
-        where, values = _bump(times, start, end, found[1])
-        c = column[found[0]]
-        out[where, c] = np.maximum(out[where, c], values)
+        if found is not None and end > start:
+            rows.append((start, end, found[1], column[found[0]]))
+    if not rows:
+        return out
+    start, end, weight, col = (np.array(c) for c in zip(*rows))
+    length = end - start
+    rise0, fall1 = start - ANTICIPATE, end + LINGER
+    rise1 = np.minimum(start + (ATTACK - ANTICIPATE), start + length / 2)
+    fall0 = np.maximum(end - (RELEASE - LINGER), start + length / 2)
+    # a phoneme shorter than its ramps peaks lower: the mouth does not reach each shape
+    peak = weight * np.minimum(1.0, length / (ATTACK + RELEASE - ANTICIPATE - LINGER))
+    a = np.searchsorted(times, rise0, side="left")
+    b = np.searchsorted(times, fall1, side="left")
+    count = b - a
+    which = np.repeat(np.arange(len(rows)), count)  # the phoneme of each pair
+    frame = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count) \
+        + np.repeat(a, count)
+    t = times[frame]
+    up = np.clip((t - rise0[which]) / np.maximum(rise1 - rise0, 1e-9)[which], 0.0, 1.0)
+    down = np.clip((fall1[which] - t) / np.maximum(fall1 - fall0, 1e-9)[which], 0.0, 1.0)
+    shape = np.minimum(up, down)
+    np.maximum.at(out, (frame, col[which]), peak[which] * shape * shape * (3.0 - 2.0 * shape))
     return out
 
 

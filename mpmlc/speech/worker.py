@@ -8,7 +8,7 @@ and initialises the library once and forks a child for every text: each child st
 from that pristine state, synthesises, answers and exits (a fork costs about a
 millisecond). Where there is no fork (Windows) the worker synthesises in its own state.
 
-`Synthesizer.start(library)` runs `python -m mpmlc.speech.worker LIBRARY` and talks to
+`Synthesizer.start(library)` runs `python -m mpmlc.speech.serve LIBRARY` and talks to
 it over its stdin and stdout: one JSON line per request, one JSON line per answer,
 the answer's samples after it as raw bytes. `Synthesizer.start` returns None when the
 library cannot be loaded there. The worker ends when its stdin closes.
@@ -17,15 +17,14 @@ library cannot be loaded there. The worker ends when its stdin closes.
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from dataclasses import dataclass
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
-from mpmlc.speech.espeak import Engine, PhonemeEvent, WordEvent, load_engine
+from mpmlc.speech.espeak import PhonemeEvent, WordEvent
 
 
 @dataclass(frozen=True)
@@ -58,7 +57,7 @@ class Synthesizer:
     def start(library: str) -> Synthesizer | None:
         """A worker with `library` loaded, or None when it cannot load it."""
         try:
-            process = subprocess.Popen([sys.executable, "-m", "mpmlc.speech.worker", library],
+            process = subprocess.Popen([sys.executable, "-m", "mpmlc.speech.serve", library],
                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                        stderr=subprocess.DEVNULL)
         except OSError:
@@ -125,56 +124,3 @@ class Synthesizer:
         if len(data) != size:
             raise SynthesisFailed("the eSpeak NG worker stopped")
         return answer, data
-
-
-def _serve(engine: Engine, requests: IO[bytes], answers: IO[bytes]) -> None:
-    for line in requests:
-        request = json.loads(line)
-        data = b""
-        if request["op"] == "resolve":
-            answer: dict[str, Any] = {"voice": engine.resolve(request["name"])}
-        else:
-            fork = getattr(os, "fork", None)
-            child = fork() if fork is not None else 0
-            if child:
-                os.waitpid(child, 0)  # it answered
-                continue
-            try:
-                answer, data = _synthesize(engine, request)
-                answers.write(json.dumps(answer).encode("utf-8") + b"\n" + data)
-                answers.flush()
-            finally:
-                if fork is not None:
-                    os._exit(0)
-            continue
-        answers.write(json.dumps(answer).encode("utf-8") + b"\n" + data)
-        answers.flush()
-
-
-def _synthesize(engine: Engine, request: dict[str, Any]) -> tuple[dict[str, Any], bytes]:
-    voice = request["voice"]
-    engine.forget_voice()  # select it afresh, whatever resolve() selected last
-    if not engine.has_voice(voice):
-        return {"ok": False}, b""
-    raw = engine.synthesize(request["text"], voice, int(request["rate"]), int(request["pitch"]))
-    return {"ok": True, "bytes": len(raw.samples),
-            "words": [[w.position, w.length, w.sample, w.millis] for w in raw.words],
-            "phonemes": [[p.name, p.sample] for p in raw.phonemes]}, raw.samples
-
-
-def main(argv: list[str]) -> int:
-    engine = load_engine(argv[1] if len(argv) > 1 else "")
-    out = sys.stdout.buffer
-    if engine is None:
-        out.write(b'{"ok": false}\n')
-        out.flush()
-        return 1
-    out.write(json.dumps({"ok": True, "version": engine.version,
-                          "rate": engine.sample_rate}).encode("utf-8") + b"\n")
-    out.flush()
-    _serve(engine, sys.stdin.buffer, out)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv))

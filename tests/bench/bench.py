@@ -109,11 +109,40 @@ def stages(path: Path, out: Path) -> dict[str, float]:
                                   for e in timeline.events))}
 
 
-def bench_bake(tmp: Path, minutes: int, repeat: int) -> float:
-    path = write(tmp / f"presentation_{minutes}min.mpml", long_presentation(minutes))
-    out = tmp / f"presentation_{minutes}min.glb"
+def synthesis_seconds(path: Path) -> tuple[float, int]:
+    """Seconds to synthesise every distinct line of the document once (the worker's start
+    included), as a bake does with its cache, and how many lines that is."""
+    from mpmlc.diagnostics import Sink
+    from mpmlc.front import load_document
+    from mpmlc.speech.synth import Speech
+
+    sink = Sink()
+    document = load_document(path, sink, (), False)
+    assert document is not None
+    lines = sorted({(a.call.receiver, str(a.call.positional()[0].value))
+                    for t in document.tasks for a in t.actions
+                    if a.call is not None and a.call.verb == "speak"})
+    start = time.perf_counter()
+    speech = Speech.for_document(document, sink)
+    try:
+        for who, text in lines:
+            assert speech.say(who, text, None).audio is not None
+    finally:
+        speech.close()
+    return time.perf_counter() - start, len(lines)
+
+
+def bench_bake(tmp: Path, minutes: int, repeat: int, speech: bool = False) -> float:
+    name = f"presentation_{minutes}min{'_speech' if speech else ''}"
+    path = write(tmp / f"{name}.mpml", long_presentation(minutes, speech))
+    out = tmp / f"{name}.glb"
     wall, peak, cpu = median_cli(repeat, "bake", str(path), "-o", str(out))
-    tag = f"bake_{minutes}min"
+    tag = f"bake_{minutes}min{'_speech' if speech else ''}"
+    if speech:
+        seconds, lines = synthesis_seconds(path)
+        emit(f"{tag}_synthesis", seconds, "s")
+        emit(f"{tag}_distinct_lines", lines, "lines")
+        emit(f"{tag}_audio_bytes", out.with_suffix(".wav").stat().st_size, "B")
     emit(f"{tag}_cli_wall", wall, "s")
     emit(f"{tag}_cli_cpu", cpu, "s")
     emit(f"{tag}_cli_peak_rss", peak, "MB")
@@ -192,7 +221,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--only", choices=("bake", "validate", "lint", "reference"))
+    parser.add_argument("--only", choices=("bake", "speech", "validate", "lint", "reference"))
     args = parser.parse_args()
     repeat = 1 if args.quick else args.repeat
     with tempfile.TemporaryDirectory(prefix="mpmlc-bench-") as folder:
@@ -201,6 +230,8 @@ def main() -> None:
             ten = bench_bake(tmp, 10, repeat)
             twenty = bench_bake(tmp, 20, repeat)
             emit("bake_20min_over_10min", twenty / ten, "x")
+        if args.only in (None, "speech"):
+            bench_bake(tmp, 10, repeat, speech=True)
         if args.only in (None, "validate"):
             bench_validate(tmp, 5 if args.quick else 9)
         if args.only in (None, "lint"):

@@ -12,6 +12,11 @@ from pathlib import Path
 # too), and longer than 0.7 s: exactly every third gesture is interrupted.
 _GESTURES = ('"beat"', '"show_size"', '"point"', '"shrug"', '"hello", 1.0', '"beat"')
 _AGENTS = ("yuki", "ken")
+# what the agents say in the speaking variant: a line with every third gesture
+_LINES = ("Welcome to our showroom.", "This box is really big, and it weighs almost nothing.",
+          "Come closer and try it yourself!", "It folds flat in one move.",
+          "We make it from recycled paper.", "Ask me anything you like.",
+          "The blue one is my favourite.", "It costs less than you think.")
 
 
 def _entity(name: str, x: float) -> str:
@@ -29,9 +34,10 @@ def _entity(name: str, x: float) -> str:
 """
 
 
-def _agent_task(agent: str, minutes: float) -> str:
+def _agent_task(agent: str, minutes: float, speech: bool = False) -> str:
     """A gesture about every 2 s; every third one interrupts the gesture before it
-    (it starts 0.7 s after it); a state ramp every 10 s."""
+    (it starts 0.7 s after it); a state ramp every 10 s; with `speech`, a line of
+    `_LINES` starting with every third gesture (about every 6 s)."""
     count = int(minutes * 60 / 2.0)
     offsets = (2.4, 0.7, 2.9)  # mean 2.0 s; the 0.7 s one lands inside the previous gesture
     lines = [f'    <Task name="talk_{agent}" priority="0">']
@@ -41,6 +47,9 @@ def _agent_task(agent: str, minutes: float) -> str:
         start = f'{agent}_g{i - 1}:start+{offsets[i % 3]}'
         lines.append(f'      <Action id="{agent}_g{i}" start="{start}">'
                      f'{agent}.gesture({gesture})</Action>')
+        if speech and i % 3 == 1:
+            lines.append(f'      <Action start="{agent}_g{i}:start">'
+                         f'{agent}.speak("{_LINES[(i // 3) % len(_LINES)]}")</Action>')
         if i % 5 == 0:
             value = 0.2 + 0.6 * ((i // 5) % 2)
             parameter = "extraversion" if i % 10 == 0 else "arousal"
@@ -50,10 +59,11 @@ def _agent_task(agent: str, minutes: float) -> str:
     return "\n".join(lines) + "\n"
 
 
-def long_presentation(minutes: float) -> str:
-    """Two agents on the bundled character, side by side, for `minutes` minutes."""
+def long_presentation(minutes: float, speech: bool = False) -> str:
+    """Two agents on the bundled character, side by side, for `minutes` minutes (saying
+    a line every 6 s or so with `speech`)."""
     entities = "".join(_entity(a, 0.8 * i - 0.4) for i, a in enumerate(_AGENTS))
-    tasks = "".join(_agent_task(a, minutes) for a in _AGENTS)
+    tasks = "".join(_agent_task(a, minutes, speech) for a in _AGENTS)
     start = " ".join(f"talk_{a}" for a in _AGENTS)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <MPML3D version="1.0">
