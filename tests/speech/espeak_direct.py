@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import os
 import subprocess
 import sys
 
@@ -30,6 +31,10 @@ _state: dict[str, object] = {}
 
 
 def available() -> bool:
+    """True when the library loads, or when CI requires it (MPMLC_E2E_REQUIRED, set by
+    .ci/run): then a missing library fails the tests instead of skipping them."""
+    if os.environ.get("MPMLC_E2E_REQUIRED"):
+        return True
     try:
         ctypes.CDLL(LIBRARY)
     except OSError:
