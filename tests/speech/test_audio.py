@@ -204,3 +204,41 @@ def test_without_the_library_one_warning_and_estimates(tmp_path: Path,
     # the estimate: "Ken, have you seen the new model?" at 150 wpm, 7 words in 2.8 s
     speak = next(e for e in trace["events"] if e["event"] == "speak")
     assert speak["duration"] == pytest.approx(7 * 60 / 150 + 0.25 + 0.5)
+
+
+# the published scene (the paper's Figure 1 entity: model Girl, voice Susan), speaking
+PUBLISHED = """<MPML3D version="1.0">
+  <Head>
+    <Scene name="SingleAgentSetting">
+      <Entity type="human" name="yuki">
+        <Resource type="model">Girl</Resource>
+        <Property name="voice">Susan</Property>
+        <Property name="position">
+          70.0, 4.5, -20.0
+        </Property>
+      </Entity>
+    </Scene>
+  </Head>
+  <Body startImmediately="intro">
+    <Task name="intro" priority="0">
+      <Action>yuki.gesture("hello")</Action>
+      <Action id="s1">yuki.speak("This box is really big")</Action>
+      <Action start="s1:w4" align="stroke">yuki.gesture("show_size", 0.9)</Action>
+    </Task>
+  </Body>
+</MPML3D>
+"""
+
+
+def test_a_published_susan_document_validates_and_bakes_with_sound(tmp_path: Path) -> None:
+    doc = tmp_path / "published.mpml"
+    doc.write_text(PUBLISHED, encoding="utf-8")
+    checked = CliRunner().invoke(main, ["validate", "--strict", str(doc)])
+    assert checked.exit_code == 0 and checked.output == "", checked.output
+    trace = bake(doc, tmp_path / "published.glb", "--strict")
+    voice = next(e for e in trace["events"] if e["event"] == "voice")
+    assert voice["voice"] == "en-us+f3" and voice["origin"] == "published"
+    audio, rate = read_wav(tmp_path / "published.wav")
+    speech = speeches(trace)[0]
+    said = audio[int(speech["time"] * rate):int(speech["end"] * rate)]
+    assert rms(said) > 500 and len(speech["words"]) == 5
