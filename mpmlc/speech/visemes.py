@@ -89,13 +89,15 @@ def viseme_weights(phonemes: Iterable[tuple[str, float, float]],
     out = np.zeros((times.shape[0], len(VISEMES)), dtype=np.float64)
     column = {name: i for i, name in enumerate(VISEMES)}
     rows = []
-    for name, start, end in phonemes:
+    for name, first, last in phonemes:
         found = viseme_of(name)
-        if found is not None and end > start:
-            rows.append((start, end, found[1], column[found[0]]))
+        if found is not None and last > first:
+            rows.append((first, last, found[1], column[found[0]]))
     if not rows:
         return out
-    start, end, weight, col = (np.array(c) for c in zip(*rows))
+    table = np.array(rows)  # (P, 4): start, end, weight, column
+    start, end, weight = table[:, 0], table[:, 1], table[:, 2]
+    col = table[:, 3].astype(np.int64)
     length = end - start
     rise0, fall1 = start - ANTICIPATE, end + LINGER
     rise1 = np.minimum(start + (ATTACK - ANTICIPATE), start + length / 2)
