@@ -17,6 +17,7 @@ library cannot be loaded there. The worker ends when its stdin closes.
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -39,6 +40,10 @@ class Synthesis:
     @property
     def duration(self) -> float:
         return len(self.samples) / self.rate
+
+
+# what an eSpeak NG voice name looks like: a voice file (`en-us`, `gmw/en`), a variant
+VOICE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,20}(/[A-Za-z0-9_.-]{1,20})?(\+[A-Za-z0-9_.-]{1,20})?")
 
 
 class SynthesisFailed(RuntimeError):
@@ -75,7 +80,14 @@ class Synthesizer:
         return client
 
     def resolve(self, name: str) -> str | None:
-        answer, _ = self._ask({"op": "resolve", "name": name})
+        """The voice as the library takes it, or None (unknown, or not a voice name at
+        all: eSpeak NG 1.51 overflows a buffer on a name of a few thousand characters)."""
+        if not VOICE_NAME.fullmatch(name):
+            return None
+        try:
+            answer, _ = self._ask({"op": "resolve", "name": name})
+        except SynthesisFailed:
+            return None
         voice = answer.get("voice")
         return voice if isinstance(voice, str) else None
 
