@@ -94,7 +94,7 @@ def test_synthesis_is_cached_per_voice_rate_and_text(tmp_path: Path) -> None:
 def test_a_huge_voice_name_is_T309_not_a_crash(tmp_path: Path) -> None:
     """eSpeak NG 1.51 overflows a buffer on a voice name of a few thousand characters
     (the worker died before names were checked): it is an unknown voice."""
-    voices, output = simulate(tmp_path, doc(("a", f'<Property name="voice">{"x" * 5000}'
-                                                  '</Property>')))
+    huge = "x" * 5000
+    voices, output = simulate(tmp_path, doc(("a", f'<Property name="voice">{huge}</Property>')))
     assert "warning[T309]" in output and voices["a"]["origin"] == "unknown"
     assert voices["a"]["synthesiser"].startswith("eSpeak NG")
