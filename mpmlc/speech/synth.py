@@ -104,6 +104,7 @@ class Speech:
         self.engine = engine
         self.voices = voices
         self._cache: dict[tuple[str, int, int, str], Synthesis] = {}
+        self.failures = 0  # texts the worker did not answer (it crashed): estimated
 
     @property
     def label(self) -> str:
@@ -159,6 +160,7 @@ class Speech:
             try:
                 found = self.engine.synthesize(text, voice.name, rate, voice.pitch)
             except SynthesisFailed:
+                self.failures += 1
                 found = None
             if found is None:
                 return None

@@ -92,6 +92,10 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
                                    speech)
     finally:
         speech.close()
+    if speech.failures:
+        sink.warning("T310", f"eSpeak NG stopped answering during the bake: "
+                     f"{speech.failures} utterance(s) are estimated and silent",
+                     hint="run again; if it persists, report the text that stops it")
     if scheduler.failed:
         return None
     tracks = []

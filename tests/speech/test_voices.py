@@ -98,3 +98,23 @@ def test_a_huge_voice_name_is_T309_not_a_crash(tmp_path: Path) -> None:
     voices, output = simulate(tmp_path, doc(("a", f'<Property name="voice">{huge}</Property>')))
     assert "warning[T309]" in output and voices["a"]["origin"] == "unknown"
     assert voices["a"]["synthesiser"].startswith("eSpeak NG")
+
+
+def test_a_worker_that_dies_leaves_estimates_and_says_so(tmp_path: Path) -> None:
+    from mpmlc.front import load_document
+
+    path = tmp_path / "v.mpml"
+    path.write_text(doc(("a", "")), encoding="utf-8")
+    sink = Sink()
+    document = load_document(path, sink)
+    assert isinstance(document, Document)
+    speech = Speech.for_document(document, sink)
+    assert speech.engine is not None
+    speech.engine._process.kill()
+    speech.engine._process.wait()
+    try:
+        said = speech.say("a", "Hello there.", None)
+    finally:
+        speech.close()
+    assert said.audio is None and speech.failures == 1
+    assert said.timing.duration == pytest.approx(2 * 60 / 150 + 0.5)  # the estimate
