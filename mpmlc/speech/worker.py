@@ -105,7 +105,10 @@ class Synthesizer:
 
     def close(self) -> None:
         if self._process.stdin is not None:
-            self._process.stdin.close()
+            try:
+                self._process.stdin.close()
+            except OSError:  # the worker is gone already
+                pass
         try:
             self._process.wait(timeout=5)
         except subprocess.TimeoutExpired:

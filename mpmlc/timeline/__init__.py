@@ -22,8 +22,15 @@ from mpmlc.timeline.types import Caption, EntityTrack, StateCurve, Timeline, Tra
 if TYPE_CHECKING:
     from mpmlc.pipeline import TimelineOptions
 
-__all__ = ["build_timeline", "Timeline", "EntityTrack", "StateCurve", "TraceEvent", "Caption",
-           "check_sync_cycles"]
+__all__ = [
+    "Caption",
+    "EntityTrack",
+    "StateCurve",
+    "Timeline",
+    "TraceEvent",
+    "build_timeline",
+    "check_sync_cycles",
+]
 
 
 def check_sync_cycles(document: Document, sink: Sink) -> bool:
@@ -70,7 +77,7 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
 
 
 def build_timeline(document: Document, libraries: dict[Path, Library],
-                   options: "TimelineOptions", sink: Sink) -> Timeline | None:
+                   options: TimelineOptions, sink: Sink) -> Timeline | None:
     """Simulate `document` with the outside `options.events`; None on a timeline error."""
     from mpmlc.speech.synth import Speech
     from mpmlc.timeline.scheduler import plan
