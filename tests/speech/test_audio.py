@@ -242,3 +242,11 @@ def test_a_published_susan_document_validates_and_bakes_with_sound(tmp_path: Pat
     speech = speeches(trace)[0]
     said = audio[int(speech["time"] * rate):int(speech["end"] * rate)]
     assert rms(said) > 500 and len(speech["words"]) == 5
+
+
+def test_an_unwritable_audio_path_leaves_no_output(tmp_path: Path) -> None:
+    out = tmp_path / "a.glb"
+    result = CliRunner().invoke(main, ["bake", str(SAMPLES / "fold_arms.mpml"), "-o", str(out),
+                                       "--audio", str(tmp_path / "no" / "such" / "a.wav")])
+    assert result.exit_code == 1 and "G500" in result.output
+    assert list(tmp_path.iterdir()) == []  # the GLB is not written either
