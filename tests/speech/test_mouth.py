@@ -130,3 +130,58 @@ def test_no_mouth_and_no_jaw_is_a_note(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     assert "note[G506]" in result.output and "bo speaks" in result.output
     assert (tmp_path / "b.wav").exists()  # the audio is still written
+
+
+def test_a_bvh_character_with_a_jaw_moves_it_in_the_bake(tmp_path: Path) -> None:
+    """Through the whole bake: a skeleton with a `Jaw` joint (and no mesh) gets a jaw
+    rotation channel that opens while it speaks and is shut before."""
+    from click.testing import CliRunner
+
+    from mpmlc.cli import main
+    from tests.library.footage_gen import JOINTS, bvh_text, nod
+
+    joints = JOINTS + (("Jaw", 4, (0, 2, 3), (0, -1, 4)),)
+    (tmp_path / "skel.bvh").write_text(bvh_text(lambda t: {}, 0.0, joints=joints), "utf-8")
+    (tmp_path / "nod.bvh").write_text(bvh_text(nod, 1.5, joints=joints), "utf-8")
+    (tmp_path / "jaw.xml").write_text(
+        '<MotionLibrary version="1.0" skeleton="skel.bvh" transitionRate="0.5">'
+        '<Motion name="nod" kind="gesture"><Phase name="down"/><Phase name="up"/>'
+        '<Phase name="back"/><Sample name="nod" footage="nod.bvh" position="">'
+        '<Boundary time="0"/><Boundary time="0.4"/><Boundary time="0.8"/>'
+        '<Boundary time="1.5"/></Sample></Motion></MotionLibrary>', "utf-8")
+    doc = tmp_path / "jaw.mpml"
+    doc.write_text('<MPML3D version="1.0"><Head><Scene name="j"><Entity type="human" name="bo">'
+                   '<Resource type="motions">jaw.xml</Resource></Entity></Scene></Head>'
+                   '<Body startImmediately="t"><Task name="t"><Action>bo.gesture("nod")'
+                   '</Action><Action>bo.speak("Hello, how are you?")</Action></Task></Body>'
+                   '</MPML3D>', encoding="utf-8")
+    out = tmp_path / "jaw.glb"
+    result = CliRunner().invoke(main, ["bake", str(doc), "-o", str(out), "--trace",
+                                       str(tmp_path / "jaw.json"), "-v"])
+    assert result.exit_code == 0, result.output
+    assert "G506" not in result.output
+    gltf = pygltflib.GLTF2().load(str(out))
+    blob = gltf.binary_blob()
+    jaw = next(i for i, n in enumerate(gltf.nodes) if n.name == "Jaw")
+    anim = gltf.animations[0]
+    channel = next(c for c in anim.channels if c.target.node == jaw and
+                   c.target.path == "rotation")
+    sampler = anim.samplers[channel.sampler]
+
+    def values(index: int, width: int) -> np.ndarray:
+        acc = gltf.accessors[index]
+        view = gltf.bufferViews[acc.bufferView]
+        start = (view.byteOffset or 0) + (acc.byteOffset or 0)
+        return np.frombuffer(blob, "<f4", acc.count * width, start).reshape(acc.count, width)
+
+    times = values(sampler.input, 1)[:, 0]
+    q = values(sampler.output, 4).astype(float)
+    rest = np.array(gltf.nodes[jaw].rotation or [0.0, 0.0, 0.0, 1.0])
+    angle = 2 * np.arccos(np.clip(np.abs(q @ rest), 0.0, 1.0))
+    import json
+
+    trace = json.loads((tmp_path / "jaw.json").read_text("utf-8"))
+    speak = next(e for e in trace["events"] if e["event"] == "speak")
+    assert angle[times < speak["time"] - 0.1].max() < 1e-6
+    assert angle[(times >= speak["time"]) & (times <= speak["time"] + speak["duration"])].max() \
+        > 0.15
