@@ -95,6 +95,15 @@ def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,
     return timeline
 
 
+def audio(timeline: "Timeline") -> bytes | None:
+    """The presentation's audio track as WAV bytes (what `bake` writes beside the glTF),
+    or None when nothing in it was synthesised. For a client that plays the timeline
+    (the browser preview): `audio(simulate(...))`."""
+    from mpmlc.bake.audio import audio_wav
+
+    return audio_wav(timeline)
+
+
 def lint(paths: tuple[Path, ...], sink: Sink) -> None:
     """lint-phases: every LP rule of library.md on each library."""
     from mpmlc.library.lint import lint_library

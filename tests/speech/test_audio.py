@@ -250,3 +250,15 @@ def test_an_unwritable_audio_path_leaves_no_output(tmp_path: Path) -> None:
                                        "--audio", str(tmp_path / "no" / "such" / "a.wav")])
     assert result.exit_code == 1 and "G500" in result.output
     assert list(tmp_path.iterdir()) == []  # the GLB is not written either
+
+
+def test_the_pipeline_gives_the_same_audio_as_the_bake(tmp_path: Path) -> None:
+    from mpmlc.diagnostics import Sink
+    from mpmlc.pipeline import FrontOptions, TimelineOptions, audio, simulate
+
+    out = tmp_path / "d.glb"
+    bake(SAMPLES / "dialogue.mpml", out)
+    sink = Sink()
+    timeline = simulate(SAMPLES / "dialogue.mpml", FrontOptions(), TimelineOptions(), sink)
+    assert timeline is not None
+    assert audio(timeline) == out.with_suffix(".wav").read_bytes()
