@@ -19,9 +19,15 @@ from typing import Any, NoReturn, TypeVar
 import click
 
 from mpmlc import __version__
-from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span
-from mpmlc.diagnostics.render import (SourceCache, plain, render_json, render_sarif,
-                                      render_text, summary)
+from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span, codes
+from mpmlc.diagnostics.render import (
+    SourceCache,
+    plain,
+    render_json,
+    render_sarif,
+    render_text,
+    summary,
+)
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -175,7 +181,8 @@ def main() -> None:
 def validate(files: tuple[Path, ...], resource_dirs: tuple[Path, ...], fix_typography: bool,
              **common: Any) -> None:
     """Check MPML3D documents: XML, schema, names, calls, bindings, resources."""
-    from mpmlc.pipeline import FrontOptions, validate as run_validate
+    from mpmlc.pipeline import FrontOptions
+    from mpmlc.pipeline import validate as run_validate
 
     report = _make_report(**common)
     options = FrontOptions(tuple(resource_dirs), fix_typography)
@@ -219,7 +226,7 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
-        sink.error("T304", f"cannot read the events file: {exc.__class__.__name__}",
+        sink.error(codes.BAD_EVENT, f"cannot read the events file: {exc.__class__.__name__}",
                    Span(str(path)))
         return ()
     events = []
@@ -229,7 +236,7 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
             continue
         parsed = _parse_event(text)
         if parsed is None:
-            sink.error("T304", f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
+            sink.error(codes.BAD_EVENT, f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
                        len(line)), hint="for example: user_waves@12.5")
         else:
             events.append(parsed)
@@ -277,7 +284,8 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
          fps: float, tolerance: float, trace: Path | None, captions: Path | None,
          no_secondary: bool, **common: Any) -> None:
     """Compile a presentation into a glTF 2.0 animation (.glb or .gltf)."""
-    from mpmlc.pipeline import BakeOptions, FrontOptions, bake as run_bake
+    from mpmlc.pipeline import BakeOptions, FrontOptions
+    from mpmlc.pipeline import bake as run_bake
 
     report = _make_report(**common)
     if output.suffix.lower() not in (".glb", ".gltf"):
@@ -327,7 +335,8 @@ class _progress:
 def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str, float], ...],
              events_file: Path | None, max_duration: float, **common: Any) -> None:
     """Print the timeline bake would produce, without writing glTF."""
-    from mpmlc.pipeline import FrontOptions, simulate as run_simulate
+    from mpmlc.pipeline import FrontOptions
+    from mpmlc.pipeline import simulate as run_simulate
 
     report = _make_report(**common)
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Code, Sink, Span, codes
 
 MAX_BYTES = 32 * 1024 * 1024  # far above any real presentation or library
 MAX_DEPTH = 64  # the dialects nest 6 deep; deeper is hostile or broken
@@ -27,10 +27,10 @@ _ASCII_COMPATIBLE = (b"iso-8859-1", b"latin-1", b"latin1", b"iso-8859-15", b"win
                      b"cp1252")
 
 
-def _pick(code: str, specific: str) -> str:
+def _pick(code: Code, specific: Code) -> Code:
     """The code to file a failure under: the caller's (a library reader files everything
     under LP001), or, for a document (the default X103), the failure's own X1xx code."""
-    return specific if code == "X103" else code
+    return specific if code == codes.NOT_WELL_FORMED else code
 
 
 def _parser() -> etree.XMLParser:
@@ -39,34 +39,34 @@ def _parser() -> etree.XMLParser:
                            remove_pis=False, collect_ids=False)
 
 
-def read_bytes(path: Path, sink: Sink, code: str) -> bytes | None:
+def read_bytes(path: Path, sink: Sink, code: Code) -> bytes | None:
     """The file's bytes, or None with a diagnostic (missing, directory, empty, huge)."""
     file = str(path)
     try:
         if path.is_dir():
-            sink.error(_pick(code, "X100"), "this is a directory, not a file",
+            sink.error(_pick(code, codes.UNREADABLE_FILE), "this is a directory, not a file",
                        Span(file), hint="give the path of a file")
             return None
         info = path.stat()
         if not stat.S_ISREG(info.st_mode):  # a FIFO or device would block or never end
-            sink.error(_pick(code, "X100"),
+            sink.error(_pick(code, codes.UNREADABLE_FILE),
                        "this is not a regular file (a pipe, socket or device)", Span(file),
                        hint="give the path of a file")
             return None
         size = info.st_size
         if size > MAX_BYTES:
-            sink.error(_pick(code, "X106"),
+            sink.error(_pick(code, codes.TOO_LARGE),
                        f"the file is {size / 1e6:.1f} MB, above the limit of "
                        f"{MAX_BYTES // (1024 * 1024)} MB", Span(file))
             return None
         with path.open("rb") as handle:
             data = handle.read(MAX_BYTES + 1)
     except OSError as exc:
-        sink.error(_pick(code, "X100"),
+        sink.error(_pick(code, codes.UNREADABLE_FILE),
                    f"cannot read the file: {exc.strerror or exc.__class__.__name__}", Span(file))
         return None
     if not data.strip():
-        sink.error(_pick(code, "X101"), "the file is empty", Span(file),
+        sink.error(_pick(code, codes.EMPTY_FILE), "the file is empty", Span(file),
                    hint="an MPML3D document starts with <MPML3D version=\"1.0\">")
         return None
     return data
@@ -78,10 +78,10 @@ def _line_col(data: bytes, offset: int) -> tuple[int, int]:
     return line, len(data[start:offset].decode("utf-8", errors="replace")) + 1
 
 
-def check_encoding(data: bytes, file: str, sink: Sink, code: str) -> str | None:
+def check_encoding(data: bytes, file: str, sink: Sink, code: Code) -> str | None:
     """Decode as UTF-8 (the only encoding accepted); None with a diagnostic otherwise."""
     if data.startswith((b"\xff\xfe", b"\xfe\xff")) or data[:2] in (b"<\x00", b"\x00<"):
-        sink.error(_pick(code, "X102"),
+        sink.error(_pick(code, codes.BAD_ENCODING),
                    "the file is UTF-16; mpmlc reads UTF-8 only", Span.at(file, 1, 1),
                    hint="save the file as UTF-8")
         return None
@@ -90,7 +90,7 @@ def check_encoding(data: bytes, file: str, sink: Sink, code: str) -> str | None:
     # Published documents of the 2000s may declare Latin-1: when the bytes are plain ASCII
     # they read the same in UTF-8, so only a non-ASCII byte makes the declaration matter.
     if name not in _UTF8_NAMES and not (name in _ASCII_COMPATIBLE and data.isascii()):
-        sink.error(_pick(code, "X102"),
+        sink.error(_pick(code, codes.BAD_ENCODING),
                    f"the declared encoding '{declared.group(1).decode('ascii')}' is not "
                    "supported; mpmlc reads UTF-8 only", Span.at(file, 1, 1),
                    hint="save the file as UTF-8 and declare encoding=\"UTF-8\"")
@@ -99,18 +99,18 @@ def check_encoding(data: bytes, file: str, sink: Sink, code: str) -> str | None:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         line, column = _line_col(data, exc.start)
-        sink.error(_pick(code, "X102"),
+        sink.error(_pick(code, codes.BAD_ENCODING),
                    f"invalid UTF-8 (byte 0x{data[exc.start]:02x})", Span.at(file, line, column),
                    hint="save the file as UTF-8")
         return None
 
 
-def parse(data: bytes, file: str, sink: Sink, code: str) -> etree._Element | None:
+def parse(data: bytes, file: str, sink: Sink, code: Code) -> etree._Element | None:
     """Parse already-checked bytes; DTDs and entity declarations are refused up front."""
     dtd = _DTD_MARKUP.search(data)
     if dtd:
         line, column = _line_col(data, dtd.start())
-        sink.error(_pick(code, "X105"),
+        sink.error(_pick(code, codes.DTD_FORBIDDEN),
                    "DOCTYPE and entity declarations are not allowed (they are refused for "
                    "safety, and MPML3D needs none)", Span.at(file, line, column,
                                                              len(dtd.group(0))),
@@ -126,7 +126,7 @@ def parse(data: bytes, file: str, sink: Sink, code: str) -> etree._Element | Non
         return None
     if _too_deep(root):
         depth = _depth(root)
-        sink.error(_pick(code, "X106"),
+        sink.error(_pick(code, codes.TOO_LARGE),
                    f"elements nest {depth} deep, above the limit of {MAX_DEPTH}",
                    Span.at(file, root.sourceline or 1))
         return None
@@ -158,11 +158,3 @@ def _depth(root: etree._Element) -> int:
             break
     return deepest
 
-
-def read_xml(path: Path, sink: Sink, code: str = "X103") -> etree._Element | None:
-    """Read, check and parse an XML file. With the default code X103 every failure gets
-    its own X1xx code; a library reader passes "LP001" to file everything under it."""
-    data = read_bytes(path, sink, code)
-    if data is None or check_encoding(data, str(path), sink, code) is None:
-        return None
-    return parse(data, str(path), sink, code)

@@ -16,7 +16,7 @@ from collections.abc import Collection
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 
 if TYPE_CHECKING:
     from mpmlc.pipeline import BakeOptions, Progress
@@ -31,13 +31,13 @@ MAX_JOINT_FRAMES = 50_000_000
 def _check_options(options: "BakeOptions", sink: Sink) -> bool:
     span = Span(str(options.output))
     if options.output.suffix.lower() not in (".glb", ".gltf"):
-        sink.error("G501", f"'{options.output}' must end in .glb or .gltf", span)
+        sink.error(codes.BAD_OUTPUT_NAME, f"'{options.output}' must end in .glb or .gltf", span)
         return False
     if not (math.isfinite(options.fps) and 0.0 < options.fps <= MAX_FPS):
-        sink.error("G503", f"--fps must be above 0 and at most {MAX_FPS:g}, not {options.fps}")
+        sink.error(codes.BAD_OPTION, f"--fps must be above 0 and at most {MAX_FPS:g}, not {options.fps}")
         return False
     if not (math.isfinite(options.tolerance) and 0.0 <= options.tolerance <= 0.5):
-        sink.error("G503", f"--tolerance must be between 0 and 0.5 rad, not {options.tolerance}")
+        sink.error(codes.BAD_OPTION, f"--tolerance must be between 0 and 0.5 rad, not {options.tolerance}")
         return False
     return True
 
@@ -104,13 +104,13 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
     if not _check_options(options, sink):
         return False
     if not timeline.tracks:
-        sink.error("G502", "nothing to bake: no human entity with a skeleton to animate",
+        sink.error(codes.NOTHING_TO_BAKE, "nothing to bake: no human entity with a skeleton to animate",
                    hint="give an entity type=\"human\" and a model or motions resource")
         return False
     joints = sum(len(track.library.skeleton.names) for track in timeline.tracks)
     joint_frames = (math.floor(timeline.duration * options.fps) + 2) * joints
     if joint_frames > MAX_JOINT_FRAMES:
-        sink.error("G504", f"the bake would hold {joint_frames:.3g} joint-frames "
+        sink.error(codes.BAKE_TOO_LARGE, f"the bake would hold {joint_frames:.3g} joint-frames "
                    f"({timeline.duration:.0f} s at {options.fps:g} fps, {joints} joints), "
                    f"above the limit of {MAX_JOINT_FRAMES:.0e}",
                    hint="lower --fps, or bake a shorter presentation")
@@ -121,7 +121,7 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
     except OSError as exc:
         reason = exc.strerror or exc.__class__.__name__
         target = Path(exc.filename) if exc.filename else options.output
-        sink.error("G500", f"cannot write '{target}': {reason}", Span(str(options.output)))
+        sink.error(codes.OUTPUT_UNWRITABLE, f"cannot write '{target}': {reason}", Span(str(options.output)))
         return False
     if progress is not None:
         progress(1.0)

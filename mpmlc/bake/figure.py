@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mpmlc.library.types import SkinnedMesh, Skeleton
+from mpmlc.library.types import Skeleton, SkinnedMesh
 from mpmlc.motion import quat
 
 _SEGMENTS = 10  # around the bone

@@ -27,8 +27,7 @@ import pygltflib
 
 from mpmlc.bake.evaluate import BakedTrack
 from mpmlc.bake.figure import capsule_figure, inverse_bind_matrices
-from mpmlc.bake.gltf_pack import (Accessor, Animation, Channel, Material, Mesh, Node, Scene,
-                                  Skin)
+from mpmlc.bake.gltf_pack import Accessor, Animation, Channel, Material, Mesh, Node, Scene, Skin
 from mpmlc.bake.keys import reduce_rotation_keys, reduce_translation_keys
 from mpmlc.front.model import Entity
 from mpmlc.library.types import Skeleton, SkinnedMesh

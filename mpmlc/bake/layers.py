@@ -28,7 +28,6 @@ from mpmlc.motion import quat
 from mpmlc.motion.sampling import sample_rotations
 from mpmlc.timeline.types import EntityTrack
 
-
 # The rate is integrated on this fixed grid (Hz), so the phase of a layer at a time never
 # depends on the frame rate the user asked for.
 _RATE_GRID_HZ = 240.0

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
-from mpmlc.diagnostics.codes import CODES
+from mpmlc.diagnostics.codes import CODES, Code
 
 
 class Severity(str, Enum):
@@ -79,32 +79,32 @@ class Sink:
 
     def add(
         self,
-        code: str,
+        code: Code,
         message: str,
         span: Span | None = None,
         hint: str | None = None,
         severity: Severity | None = None,
     ) -> Diagnostic:
         """Record a diagnostic; the severity defaults to the code's registered one."""
-        if code not in CODES:
+        if CODES.get(code) is not code:
             raise KeyError(f"unregistered diagnostic code {code!r}")  # a bug, not bad input
         for secret in self.redact:
             if secret:
                 message = message.replace(secret, "***")
                 hint = hint.replace(secret, "***") if hint else hint
-        diag = Diagnostic(code, severity or Severity(CODES[code].severity), message, span, hint)
+        diag = Diagnostic(code, severity or Severity(code.severity), message, span, hint)
         self.diagnostics.append(diag)
         return diag
 
-    def error(self, code: str, message: str, span: Span | None = None,
+    def error(self, code: Code, message: str, span: Span | None = None,
               hint: str | None = None) -> Diagnostic:
         return self.add(code, message, span, hint, Severity.ERROR)
 
-    def warning(self, code: str, message: str, span: Span | None = None,
+    def warning(self, code: Code, message: str, span: Span | None = None,
                 hint: str | None = None) -> Diagnostic:
         return self.add(code, message, span, hint, Severity.WARNING)
 
-    def note(self, code: str, message: str, span: Span | None = None,
+    def note(self, code: Code, message: str, span: Span | None = None,
              hint: str | None = None) -> Diagnostic:
         return self.add(code, message, span, hint, Severity.NOTE)
 

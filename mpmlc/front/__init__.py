@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.front.build import Builder, ReadLibrary
 from mpmlc.front.locate import Locator
 from mpmlc.front.model import Document
@@ -36,10 +36,10 @@ def _default_reader() -> ReadLibrary | None:
 def _read(path: Path, sink: Sink) -> tuple[bytes, str] | None:
     from mpmlc.xmlsafe import check_encoding, read_bytes
 
-    data = read_bytes(path, sink, "X103")
+    data = read_bytes(path, sink, codes.NOT_WELL_FORMED)
     if data is None:
         return None
-    text = check_encoding(data, str(path), sink, "X103")
+    text = check_encoding(data, str(path), sink, codes.NOT_WELL_FORMED)
     if text is None:
         return None
     return data, text
@@ -74,7 +74,7 @@ def _reword(d: Any) -> Any:
     import re
     from dataclasses import replace
 
-    if d.code != "X103":
+    if d.code != codes.NOT_WELL_FORMED:
         return d
     prefix = "the XML is not well-formed: "
     detail = d.message[len(prefix):] if d.message.startswith(prefix) else d.message
@@ -91,10 +91,10 @@ def _parse(text: str, file: str, sink: Sink) -> Any:
     from mpmlc.xmlsafe import parse
 
     scratch = Sink()
-    root = parse(text.encode("utf-8"), file, scratch, "X103")
+    root = parse(text.encode("utf-8"), file, scratch, codes.NOT_WELL_FORMED)
     if root is not None:
         return root
-    if not any(d.code == "X103" for d in scratch.diagnostics):
+    if not any(d.code == codes.NOT_WELL_FORMED for d in scratch.diagnostics):
         sink.extend(scratch.diagnostics)
         return None
     spots = [s for s in markup_spots(text) if not s.silent]
@@ -111,12 +111,12 @@ def _parse(text: str, file: str, sink: Sink) -> Any:
             message = (f"typographic dash {describe(spot.char)} in a comment delimiter; a "
                        "comment is written <!-- ... -->")
             hint = "write two ASCII hyphens -- (or run mpmlc validate --fix-typography)"
-        sink.error("X104", message, source.span(spot.start, spot.end), hint)
+        sink.error(codes.TYPOGRAPHIC_MARKUP, message, source.span(spot.start, spot.end), hint)
     fixed = apply(text, [(s.start, s.end, s.replacement) for s in markup_spots(text)])
     again = Sink()
-    if parse(fixed.encode("utf-8"), file, again, "X103") is None:
+    if parse(fixed.encode("utf-8"), file, again, codes.NOT_WELL_FORMED) is None:
         # something else is wrong as well: say so, once
-        sink.extend([_reword(d) for d in again.diagnostics if d.code != "X104"][:1])
+        sink.extend([_reword(d) for d in again.diagnostics if d.code != codes.TYPOGRAPHIC_MARKUP][:1])
     return None
 
 
@@ -189,10 +189,10 @@ def rewrite_typography(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] =
         try:
             _write_atomically(path, text, data.startswith(b"\xef\xbb\xbf"))
         except OSError as exc:
-            sink.error("X100", f"cannot rewrite the file: {exc.strerror or type(exc).__name__}",
+            sink.error(codes.UNREADABLE_FILE, f"cannot rewrite the file: {exc.strerror or type(exc).__name__}",
                        Span(str(path)))
             return 0
-        sink.note("X107", f"rewrote {count} typographic character{'s' * (count != 1)} to "
+        sink.note(codes.TYPOGRAPHY_FIXED, f"rewrote {count} typographic character{'s' * (count != 1)} to "
                   "ASCII", Span(str(path)))
     return count
 

@@ -14,13 +14,24 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Code, Sink, Span, codes
 from mpmlc.front import checks, resolve
 from mpmlc.front.calls import call_on_line, parse_call, parse_sync
 from mpmlc.front.locate import Locator
+from mpmlc.front.model import (
+    Action,
+    Binding,
+    Call,
+    Document,
+    Entity,
+    Perception,
+    Property,
+    Resource,
+    StateParameter,
+    Task,
+    new_action,
+)
 from mpmlc.front.source import fast_span
-from mpmlc.front.model import (Action, Binding, Call, Document, Entity, Perception, Property,
-                               Resource, StateParameter, Task, new_action)
 from mpmlc.library.decl import LibraryDecl
 
 ReadLibrary = Callable[[Path, Sink], "LibraryDecl | None"]
@@ -82,7 +93,7 @@ class Builder:
         return self.locate.source.file
 
     def duplicate(self, what: str, name: str, span: Span, first: Span) -> None:
-        self.sink.error("S200", f"{what} '{name}' is declared twice", span,
+        self.sink.error(codes.DUPLICATE_NAME, f"{what} '{name}' is declared twice", span,
                         hint=f"the first is at line {first.line}; names must be unique")
 
     # --- the document ----------------------------------------------------------------
@@ -90,7 +101,7 @@ class Builder:
     def document(self, root: Any, path: Path) -> Document:
         version = root.get("version", "")
         if version.strip() != "1.0":
-            self.sink.error("X111", f"MPML3D version '{version}' is not known; mpmlc reads "
+            self.sink.error(codes.UNKNOWN_VERSION, f"MPML3D version '{version}' is not known; mpmlc reads "
                             "version 1.0", self.locate.attribute(root, "version"),
                             hint='write version="1.0"')
         head = root.find("Head")
@@ -138,7 +149,7 @@ class Builder:
                 values[p.name] = value
         span = self.locate.element(element)
         if kind != "human":
-            self.sink.note("S253", f"'{name}' has type '{kind}': a static prop (only "
+            self.sink.note(codes.NO_HUMAN_ENTITY, f"'{name}' has type '{kind}': a static prop (only "
                            "type=\"human\" is animated)", self.locate.attribute(element, "type"))
         model, library, library_span = self.resources(element, kind == "human", resources)
         decl = self.library(library, library_span) if kind == "human" and library else None
@@ -171,12 +182,12 @@ class Builder:
             if value:
                 self.secrets.add(value)
                 self.sink.redact.add(value)
-            self.sink.warning("S241", f"'{name}' holds a credential: it is never copied into "
+            self.sink.warning(codes.PASSWORD_PROPERTY, f"'{name}' holds a credential: it is never copied into "
                               "any output, and it should not be in a document you share",
                               self.locate.attribute(element, "name"),
                               hint="keep credentials out of presentation files")
         elif name not in KNOWN_PROPERTIES:
-            self.sink.note("S242", f"property '{name}' is not interpreted by mpmlc (kept as "
+            self.sink.note(codes.UNKNOWN_PROPERTY, f"property '{name}' is not interpreted by mpmlc (kept as "
                            "metadata)", self.locate.attribute(element, "name"))
         return Property(name, value, span, secret)
 
@@ -190,7 +201,7 @@ class Builder:
             words = {"position": "three numbers x, y, z in metres",
                      "orientation": "one number, the yaw in degrees",
                      "speech_rate": "one number, words per minute"}[p.name]
-            self.sink.error("S240", f"the {p.name} '{p.value}' cannot be read: it must be "
+            self.sink.error(codes.BAD_PROPERTY, f"the {p.name} '{p.value}' cannot be read: it must be "
                             f"{words}", p.span, hint={
                                 "position": "for example 70.0, 4.5, -20.0",
                                 "orientation": "for example 90",
@@ -200,7 +211,7 @@ class Builder:
         if any(abs(v) > limit for v in parsed):  # type: ignore[arg-type]
             unit = {"position": "metres", "orientation": "degrees",
                     "speech_rate": "words per minute"}[p.name]
-            self.sink.error("S240", f"the {p.name} '{p.value}' is out of range: at most "
+            self.sink.error(codes.BAD_PROPERTY, f"the {p.name} '{p.value}' is out of range: at most "
                             f"{limit:g} {unit}" + (" from the origin" * (p.name == "position")),
                             p.span)
             return None
@@ -208,7 +219,7 @@ class Builder:
             return (float(parsed[0]), float(parsed[1]), float(parsed[2]))  # type: ignore[arg-type]
         value = float(parsed[0])  # type: ignore[arg-type]
         if p.name == "speech_rate" and value < 1:
-            self.sink.error("S240", f"speech_rate must be at least 1 word per minute, not "
+            self.sink.error(codes.BAD_PROPERTY, f"speech_rate must be at least 1 word per minute, not "
                             f"{value:g}", p.span, hint="for example 150")
             return None
         return value
@@ -219,7 +230,7 @@ class Builder:
         digits = text.lstrip("+-").lstrip("0")
         if len(digits) <= 10 and abs(int(text)) <= MAX_PRIORITY:
             return int(text)
-        self.sink.error("S216", f"priority {text[:12]}{'...' * (len(text) > 12)} is out of "
+        self.sink.error(codes.BAD_NUMBER, f"priority {text[:12]}{'...' * (len(text) > 12)} is out of "
                         f"range: at most {MAX_PRIORITY:,} either way",
                         self.locate.attribute(task, "priority"),
                         hint="priorities only compare; small numbers like 0, 5, 10 will do")
@@ -250,13 +261,13 @@ class Builder:
             return found.path
         what = "model" if kind == "model" else "motion library"
         if found.escaped:
-            self.sink.error("S251", f"the {what} '{value}' leaves the document folder and "
+            self.sink.error(codes.RESOURCE_ESCAPE, f"the {what} '{value}' leaves the document folder and "
                             "every resource folder", span,
                             hint="put the file beside the document or in a --resources folder")
         else:
             shape = ("<name>/<name>.glb, <name>.glb or .gltf" if kind == "model"
                      else "<name>/library.xml or <name>.xml")
-            self.sink.error("S250", f"the {what} '{value}' is not found", span,
+            self.sink.error(codes.UNRESOLVED_RESOURCE, f"the {what} '{value}' is not found", span,
                             hint=(f"looked for {shape} in " if resolve.is_bare(value)
                                   else "looked in ") + ", ".join(found.tried))
         return None
@@ -272,7 +283,7 @@ class Builder:
                 first = errors[0]
                 where = (f" (first: line {first.span.line}: {first.message})"
                          if first.span and first.span.line else f" (first: {first.message})")
-                self.sink.error("S252", f"the motion library {path.name} has "
+                self.sink.error(codes.BAD_LIBRARY, f"the motion library {path.name} has "
                                 f"{len(errors)} error{'s' * (len(errors) != 1)}{where}", span,
                                 hint=f"run: mpmlc lint-phases {path}")
                 decl = None
@@ -286,7 +297,7 @@ class Builder:
         span = self.locate.element(element)
         if not low <= default <= high:
             which = "min" if default < low else "max"
-            self.sink.error("X112", f"state parameter '{name}': min <= default <= max does not "
+            self.sink.error(codes.MIN_DEFAULT_MAX, f"state parameter '{name}': min <= default <= max does not "
                             f"hold ({low:g} <= {default:g} <= {high:g})",
                             self.locate.attribute(element, "default" if low <= high else "max"),
                             hint=f"move default inside {low:g}..{high:g}" if low <= high
@@ -294,7 +305,7 @@ class Builder:
             return None
         kind = element.get("type")
         if kind == "int" and any(v != int(v) for v in (low, high, default)):
-            self.sink.error("S216", f"state parameter '{name}' is an int but min, max or "
+            self.sink.error(codes.BAD_NUMBER, f"state parameter '{name}' is an int but min, max or "
                             "default is not a whole number", span)
         bindings = []
         for b in element.iterchildren("BindParameter"):
@@ -309,21 +320,21 @@ class Builder:
         span = self.locate.element(element)
         ok = True
         if kind not in ("gesture", "secondary"):
-            self.sink.error("S232", f"binding type '{kind}' is not known; it is gesture or "
+            self.sink.error(codes.BAD_BINDING_TYPE, f"binding type '{kind}' is not known; it is gesture or "
                             "secondary", self.locate.attribute(element, "type"))
             ok = False
         mapping_text = element.get("mapping", "1, 0")
         coefficients = []
         tokens = numbers(mapping_text)
         if not tokens:
-            self.sink.error("S230", "the mapping is empty: it lists polynomial coefficients, "
+            self.sink.error(codes.BAD_MAPPING, "the mapping is empty: it lists polynomial coefficients, "
                             "highest power first", self.locate.attribute(element, "mapping"),
                             hint='"5, 4" is 5x + 4; "1, 0" passes the value through')
             ok = False
         for token, start, end in tokens:
             value = _finite(token)
             if value is None:
-                self.sink.error("S230", f"'{token}' in the mapping is not a number; the "
+                self.sink.error(codes.BAD_MAPPING, f"'{token}' in the mapping is not a number; the "
                                 "mapping lists polynomial coefficients, highest power first",
                                 self.locate.attribute(element, "mapping", start, end),
                                 hint='"5, 4" is 5x + 4; "1, 0" passes the value through')
@@ -332,7 +343,7 @@ class Builder:
             coefficients.append(value)
         key = (motion_name, slot)
         if key in bound:
-            self.sink.error("S231", f"'{motion_name}' slot '{slot}' is already bound",
+            self.sink.error(codes.DUPLICATE_BINDING, f"'{motion_name}' slot '{slot}' is already bound",
                             span, hint=f"the other binding is at line {bound[key].line}; "
                             "a slot takes one binding")
             ok = False
@@ -348,18 +359,18 @@ class Builder:
                        slot: str) -> bool:
         motion = decl.motion(motion_name)
         if motion is None:
-            self.sink.error("S220", f"the motion library has no motion '{motion_name}'",
+            self.sink.error(codes.UNKNOWN_MOTION, f"the motion library has no motion '{motion_name}'",
                             self.locate.attribute(element, "name"),
                             checks.did_you_mean(motion_name, [m.name for m in decl.motions
                                                               if m.kind == kind], "motions"))
             return False
         if motion.kind != kind:
-            self.sink.error("S225", f"'{motion_name}' is a {motion.kind} motion but the binding "
+            self.sink.error(codes.NOT_A_GESTURE, f"'{motion_name}' is a {motion.kind} motion but the binding "
                             f"has type '{kind}'", self.locate.attribute(element, "type"),
                             hint=f'write type="{motion.kind}"')
             return False
         if slot not in motion.slots():
-            self.sink.error("S221", f"'{motion_name}' has no adverb '{slot}'",
+            self.sink.error(codes.UNKNOWN_ADVERB, f"'{motion_name}' has no adverb '{slot}'",
                             self.locate.attribute(element, "slot"),
                             checks.did_you_mean(slot, list(motion.slots()), "adverbs"))
             return False
@@ -384,7 +395,7 @@ class Builder:
         perception_names = tuple(p.name for p in perceptions)
         task_elements = list(body.iterchildren("Task"))
         task_names = [t.get("name") for t in task_elements]
-        start = self.name_list(body, "startImmediately", task_names, "S202", "task")
+        start = self.name_list(body, "startImmediately", task_names, codes.UNKNOWN_TASK, "task")
         # action ids are unique in the whole document; collect them first
         ids: dict[str, tuple[Any, str]] = {}  # id -> (its Action element, its task)
         for t in task_elements:
@@ -408,7 +419,7 @@ class Builder:
                                self.locate.attribute(seen_tasks[name], "name"))
                 continue
             seen_tasks[name] = t
-            start_on = self.name_list(t, "startOn", list(perception_names), "S203",
+            start_on = self.name_list(t, "startOn", list(perception_names), codes.UNKNOWN_PERCEPTION,
                                       "perception")
             started_on.update(start_on)
             actions = self.actions(t, names, ids)
@@ -416,11 +427,11 @@ class Builder:
                               start_on))
         for p in perceptions:
             if p.name not in started_on:
-                self.sink.note("S260", f"no task starts on the perception '{p.name}'", p.span,
+                self.sink.note(codes.UNUSED_PERCEPTION, f"no task starts on the perception '{p.name}'", p.span,
                                hint=f'add startOn="{p.name}" to the <Task> that answers it')
         return tuple(perceptions), tuple(tasks), start
 
-    def name_list(self, element: Any, attribute: str, known: list[str], code: str,
+    def name_list(self, element: Any, attribute: str, known: list[str], code: Code,
                   what: str) -> tuple[str, ...]:
         value = element.get(attribute)
         if value is None:
@@ -514,13 +525,13 @@ class Builder:
                                   or (motion is not None and motion.phase_index(align) is None)):
             align_span = self.locate.attribute(element, "align")
             if value is None:
-                self.sink.error("S206", "align needs start: the phase begins at the start "
+                self.sink.error(codes.BAD_ALIGN, "align needs start: the phase begins at the start "
                                 "reference", align_span, hint='add start="ID:wN"')
             elif call is not None and call.verb != "gesture":
-                self.sink.error("S206", f"align is for gestures; this action is a "
+                self.sink.error(codes.BAD_ALIGN, f"align is for gestures; this action is a "
                                 f"{call.verb}", align_span)
             elif motion is not None and motion.phase_index(align) is None:
-                self.sink.error("S206", f"'{motion.name}' has no phase '{align}'", align_span,
+                self.sink.error(codes.BAD_ALIGN, f"'{motion.name}' has no phase '{align}'", align_span,
                                 checks.did_you_mean(align, [p.name for p in motion.phases],
                                                     "phases"))
         return new_action(text.strip(), call, span, action_id, start, align)
@@ -542,31 +553,31 @@ class Builder:
     def check_sync(self, ref: Any, task: str, ids: dict[str, tuple[Any, str]],
                    earlier: dict[str, Action], own_id: str | None) -> Any:
         if ref.action_id not in ids:
-            self.sink.error("S204", f"no action has the id '{ref.action_id}'", ref.span,
+            self.sink.error(codes.UNKNOWN_ACTION_ID, f"no action has the id '{ref.action_id}'", ref.span,
                             checks.did_you_mean(ref.action_id, list(earlier), "earlier ids "
                                                 "in this task"))
             return None
         if ids[ref.action_id][1] != task:
-            self.sink.error("S204", f"the action '{ref.action_id}' is in task "
+            self.sink.error(codes.UNKNOWN_ACTION_ID, f"the action '{ref.action_id}' is in task "
                             f"'{ids[ref.action_id][1]}'; start refers to actions of the same "
                             "task", ref.span)
             return None
         target = earlier.get(ref.action_id)
         if target is None:
             what = "itself" if ref.action_id == own_id else "a later action"
-            self.sink.error("S205", f"start refers to {what} ('{ref.action_id}'); it must "
+            self.sink.error(codes.BAD_SYNC_REFERENCE, f"start refers to {what} ('{ref.action_id}'); it must "
                             "refer to an earlier action of the task", ref.span)
             return None
         if ref.point == "word":
             call = target.call
             if call is not None and call.verb != "speak":
-                self.sink.error("S205", f"'{ref.action_id}' is a {call.verb}, not a speak: "
+                self.sink.error(codes.BAD_SYNC_REFERENCE, f"'{ref.action_id}' is a {call.verb}, not a speak: "
                                 "it has no words", ref.span, hint="use start or end")
                 return None
             if call is not None and call.args and isinstance(call.args[0].value, str):
                 count = checks.word_count(call.args[0].value)
                 if ref.word is not None and ref.word > count:
-                    self.sink.error("S205", f"'{ref.action_id}' speaks {count} word"
+                    self.sink.error(codes.BAD_SYNC_REFERENCE, f"'{ref.action_id}' speaks {count} word"
                                     f"{'s' * (count != 1)}; there is no word {ref.word}",
                                     ref.span)
                     return None

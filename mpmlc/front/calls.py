@@ -13,7 +13,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Code, Sink, Span, codes
 from mpmlc.front.model import Argument, Call, SyncRef, Value, new_argument, new_call
 from mpmlc.front.source import fast_span
 from mpmlc.front.typography import DOUBLE_QUOTES, SINGLE_QUOTES, describe
@@ -30,7 +30,7 @@ _EXAMPLE = 'write a call such as yuki.speak("Hello")'
 class CallError(Exception):
     """Raised inside the parser only; turned into one S2xx diagnostic at (start, end)."""
 
-    def __init__(self, code: str, message: str, start: int, end: int,
+    def __init__(self, code: Code, message: str, start: int, end: int,
                  hint: str | None = None) -> None:
         super().__init__(message)
         self.code, self.message, self.start, self.end, self.hint = (
@@ -71,7 +71,7 @@ class _Parser:
         self.skip()
         m = _IDENT.match(self.text, self.i)
         if not m:
-            raise CallError("S210", f"expected {what}, found {self.found()}", self.i,
+            raise CallError(codes.CALL_SYNTAX, f"expected {what}, found {self.found()}", self.i,
                             self.i + 1, _EXAMPLE)
         self.i = m.end()
         return m.group(0), m.start()
@@ -79,7 +79,7 @@ class _Parser:
     def expect(self, char: str, after: str) -> int:
         self.skip()
         if self.at_end() or self.text[self.i] != char:
-            raise CallError("S210", f"expected '{char}' {after}, found {self.found()}",
+            raise CallError(codes.CALL_SYNTAX, f"expected '{char}' {after}, found {self.found()}",
                             self.i, self.i + 1, _EXAMPLE)
         self.i += 1
         return self.i - 1
@@ -105,7 +105,7 @@ class _Parser:
                     chars.append(_ESCAPES[text[j + 1]])
                     j += 2
                     continue
-                raise CallError("S210", "unknown escape in a string: "
+                raise CallError(codes.CALL_SYNTAX, "unknown escape in a string: "
                                 f"'\\{text[j + 1] if j + 1 < len(text) else ''}'", j, j + 2,
                                 'the escapes are \\" \\\' \\\\ and \\n')
             if c in closers:
@@ -116,7 +116,7 @@ class _Parser:
             j += 1
         else:
             if first_typo is None:
-                raise CallError("S210", "this string is not closed", start, start + 1,
+                raise CallError(codes.CALL_SYNTAX, "this string is not closed", start, start + 1,
                                 f"end it with {opener if not typographic else chr(34)}")
             # an ASCII-opened string closed by a typographic quote
             j = first_typo
@@ -126,7 +126,7 @@ class _Parser:
         bad = [k for k in (start, j) if text[k] not in "\"'"]
         if bad:
             what = " and ".join(describe(text[k]) for k in bad)
-            self.sink.warning("S215", f"typographic quote {what} around a string; read as "
+            self.sink.warning(codes.TYPOGRAPHIC_QUOTES, f"typographic quote {what} around a string; read as "
                               f"{ascii_q}...{ascii_q}",
                               self.span_of(bad[0], end if bad[0] == start else bad[0] + 1),
                               hint=f"write {ascii_q} (mpmlc validate --fix-typography "
@@ -139,7 +139,7 @@ class _Parser:
         self.skip()
         text = self.text
         if self.at_end():
-            raise CallError("S210", "expected a value (a string, number, true or false), "
+            raise CallError(codes.CALL_SYNTAX, "expected a value (a string, number, true or false), "
                             "found the end of the text", self.i, self.i + 1, _EXAMPLE)
         c = text[self.i]
         if c in "\"'" + DOUBLE_QUOTES + SINGLE_QUOTES:
@@ -148,11 +148,11 @@ class _Parser:
         if m:
             after = _IDENT.match(text, m.end())
             if after:
-                raise CallError("S210", f"'{m.group(0)}{after.group(0)}' is not a number",
+                raise CallError(codes.CALL_SYNTAX, f"'{m.group(0)}{after.group(0)}' is not a number",
                                 m.start(), after.end())
             number = float(m.group(0))
             if not math.isfinite(number):
-                raise CallError("S216", f"{m.group(0)} is too large to be a number",
+                raise CallError(codes.BAD_NUMBER, f"{m.group(0)} is too large to be a number",
                                 m.start(), m.end())
             self.i = m.end()
             return number, m.start(), m.end()
@@ -163,17 +163,17 @@ class _Parser:
             if word in ("true", "false"):
                 return word == "true", m.start(), m.end()
             if word.lower() in ("nan", "inf", "infinity"):
-                raise CallError("S216", f"'{word}' is not a finite number", m.start(),
+                raise CallError(codes.BAD_NUMBER, f"'{word}' is not a finite number", m.start(),
                                 m.end(), "write a number such as 1.5")
-            raise CallError("S210", f"'{word}' is not a value; strings need quotes",
+            raise CallError(codes.CALL_SYNTAX, f"'{word}' is not a value; strings need quotes",
                             m.start(), m.end(), f'write "{word}"')
-        raise CallError("S210", f"expected a value (a string, number, true or false), "
+        raise CallError(codes.CALL_SYNTAX, f"expected a value (a string, number, true or false), "
                         f"found {self.found()}", self.i, self.i + 1)
 
     def call(self) -> Call:
         self.skip()
         if self.at_end():
-            raise CallError("S210", "the Action is empty", 0, max(len(self.text), 1),
+            raise CallError(codes.CALL_SYNTAX, "the Action is empty", 0, max(len(self.text), 1),
                             _EXAMPLE)
         receiver, r_start = self.ident("the name of an entity")
         self.expect(".", f"after '{receiver}'")
@@ -196,7 +196,7 @@ class _Parser:
                         name = m.group(0)
                         self.i = after + 1
                 if name is None and seen_keyword:
-                    raise CallError("S210", "a positional argument after a keyword argument",
+                    raise CallError(codes.CALL_SYNTAX, "a positional argument after a keyword argument",
                                     self.i, self.i + 1, "put positional arguments first")
                 seen_keyword = seen_keyword or name is not None
                 value, a_start, a_end = self.value()
@@ -204,19 +204,19 @@ class _Parser:
                 args.append(Argument(value, self.span_of(start, a_end), name))
                 self.skip()
                 if self.at_end():
-                    raise CallError("S210", "expected ',' or ')', found the end of the text",
+                    raise CallError(codes.CALL_SYNTAX, "expected ',' or ')', found the end of the text",
                                     self.i, self.i + 1, "close the call with ')'")
                 c = self.text[self.i]
                 self.i += 1
                 if c == ")":
                     break
                 if c != ",":
-                    raise CallError("S210", f"expected ',' or ')', found '{c}'",
+                    raise CallError(codes.CALL_SYNTAX, f"expected ',' or ')', found '{c}'",
                                     self.i - 1, self.i)
         end = self.i
         self.skip()
         if not self.at_end():
-            raise CallError("S210", "unexpected text after the call (an Action holds one "
+            raise CallError(codes.CALL_SYNTAX, "unexpected text after the call (an Action holds one "
                             "call)", self.i, len(self.text.rstrip()),
                             "put each call in its own Action")
         return Call(receiver, verb, tuple(args), self.span_of(r_start, end),
@@ -366,24 +366,24 @@ def parse_sync(value: str, span_of: SpanOf, sink: Sink) -> SyncRef | None:
     if not m:
         colon = value.find(":")
         if colon < 0:
-            sink.error("S205", f"'{value}' is not a sync reference (no ':')",
+            sink.error(codes.BAD_SYNC_REFERENCE, f"'{value}' is not a sync reference (no ':')",
                        span_of(0, max(len(value), 1)), hint)
         else:
             rest = value[colon + 1:].lstrip()
             at = len(value) - len(value[colon + 1:]) + (len(value[colon + 1:]) - len(rest))
-            sink.error("S205", f"'{value}' is not a sync reference: after ':' comes start, "
+            sink.error(codes.BAD_SYNC_REFERENCE, f"'{value}' is not a sync reference: after ':' comes start, "
                        "end or wN, then an optional offset", span_of(at, max(len(value), at + 1)),
                        hint)
         return None
     point = "word" if m.group(3) else m.group(2)
     digits = (m.group(3) or "").lstrip("0")
     if len(digits) > 6:  # no speak has a million words (and int() refuses 4300+ digits)
-        sink.error("S205", f"word {digits[:12]}{'...' * (len(digits) > 12)} is beyond any "
+        sink.error(codes.BAD_SYNC_REFERENCE, f"word {digits[:12]}{'...' * (len(digits) > 12)} is beyond any "
                    "speak", span_of(m.start(2), m.end(2)), hint)
         return None
     word = int(m.group(3)) if m.group(3) else None
     if word == 0:
-        sink.error("S205", "words are counted from 1", span_of(m.start(2), m.end(2)), hint)
+        sink.error(codes.BAD_SYNC_REFERENCE, "words are counted from 1", span_of(m.start(2), m.end(2)), hint)
         return None
     offset = float(m.group(5)) * (-1 if m.group(4) == "-" else 1) if m.group(5) else 0.0
     return SyncRef(m.group(1), point, word, offset, span_of(m.start(1), m.end(1)))

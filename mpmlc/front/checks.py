@@ -8,7 +8,7 @@ import difflib
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.front.model import Argument, Call, Entity
 from mpmlc.library.decl import LibraryDecl, MotionDecl
 
@@ -75,7 +75,7 @@ def bind(call: Call, verb: str, params: tuple[tuple[str, str, bool], ...],
     if len(positional) > len(params):
         extra = positional[len(params)]
         names = ", ".join(p[0] for p in params)
-        sink.error("S212", f"{verb} takes at most {len(params)} argument"
+        sink.error(codes.ARITY, f"{verb} takes at most {len(params)} argument"
                    f"{'s' * (len(params) != 1)} ({names}); this is one too many",
                    extra.span)
         ok = False
@@ -84,11 +84,11 @@ def bind(call: Call, verb: str, params: tuple[tuple[str, str, bool], ...],
     names = [p[0] for p in params]
     for name, argument in call.keywords().items():
         if name not in names:
-            sink.error("S214", f"{verb} has no parameter '{name}'", argument.span,
+            sink.error(codes.UNKNOWN_KEYWORD, f"{verb} has no parameter '{name}'", argument.span,
                        did_you_mean(name, names, "parameters"))
             ok = False
         elif name in bound:
-            sink.error("S212", f"'{name}' is given twice", argument.span)
+            sink.error(codes.ARITY, f"'{name}' is given twice", argument.span)
             ok = False
         else:
             bound[name] = argument
@@ -96,19 +96,19 @@ def bind(call: Call, verb: str, params: tuple[tuple[str, str, bool], ...],
         argument = bound.get(name)
         if argument is None:
             if required:
-                sink.error("S212", f"{verb} needs {_KIND_WORDS[kind]} '{name}'",
+                sink.error(codes.ARITY, f"{verb} needs {_KIND_WORDS[kind]} '{name}'",
                            call.span, hint=f"for example {_example(verb)}")
                 ok = False
         elif not _type_ok(argument.value, kind):
-            sink.error("S213", f"'{name}' of {verb} must be {_KIND_WORDS[kind]}, not "
+            sink.error(codes.ARGUMENT_TYPE, f"'{name}' of {verb} must be {_KIND_WORDS[kind]}, not "
                        f"{_describe(argument.value)}", argument.span)
             ok = False
         elif name == "seconds" and float(argument.value) < 0:
-            sink.error("S216", f"seconds must not be negative ({argument.value:g})",
+            sink.error(codes.BAD_NUMBER, f"seconds must not be negative ({argument.value:g})",
                        argument.span)
             ok = False
         elif name == "seconds" and float(argument.value) > MAX_SECONDS:
-            sink.error("S216", f"seconds={argument.value:g} is longer than a day (the "
+            sink.error(codes.BAD_NUMBER, f"seconds={argument.value:g} is longer than a day (the "
                        f"limit is {MAX_SECONDS:g} s)", argument.span,
                        hint="a presentation is baked for at most --max-duration seconds")
             ok = False
@@ -129,18 +129,18 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
     keywords = call.keywords()
     first = positional[0] if positional else keywords.get("name")
     if first is None:
-        sink.error("S212", "gesture needs the name of a motion", call.span,
+        sink.error(codes.ARITY, "gesture needs the name of a motion", call.span,
                    hint=f"for example {_example('gesture')}")
         return None
     if not isinstance(first.value, str):
-        sink.error("S213", f"the motion name must be a string, not {_describe(first.value)}",
+        sink.error(codes.ARGUMENT_TYPE, f"the motion name must be a string, not {_describe(first.value)}",
                    first.span)
         return None
     adverb_args = [a for a in positional if a is not first]
     named = {k: a for k, a in keywords.items() if a is not first}
     for argument in (*adverb_args, *named.values()):
         if not _type_ok(argument.value, "number"):
-            sink.error("S213", f"an adverb value must be a number, not "
+            sink.error(codes.ARGUMENT_TYPE, f"an adverb value must be a number, not "
                        f"{_describe(argument.value)}", argument.span)
             return None
     if not entity.animated or library is None:
@@ -148,29 +148,29 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
     motion = library.motion(first.value)
     if motion is None:
         gestures = [m.name for m in library.motions if m.kind == "gesture"]
-        sink.error("S220", f"the motion library of '{entity.name}' has no motion "
+        sink.error(codes.UNKNOWN_MOTION, f"the motion library of '{entity.name}' has no motion "
                    f"'{first.value}'", first.span, did_you_mean(first.value, gestures,
                                                                  "gestures"))
         return None
     if motion.kind != "gesture":
-        sink.error("S225", f"'{motion.name}' is a {motion.kind} motion, not a gesture",
+        sink.error(codes.NOT_A_GESTURE, f"'{motion.name}' is a {motion.kind} motion, not a gesture",
                    first.span, "secondary motions run by themselves; bind their adverbs "
                    "with <BindParameter type=\"secondary\">")
         return None
     if len(adverb_args) > len(motion.adverbs):
         extra = adverb_args[len(motion.adverbs)]
         listed = ", ".join(a.name for a in motion.adverbs) or "none"
-        sink.error("S212", f"'{motion.name}' has {len(motion.adverbs)} adverb"
+        sink.error(codes.ARITY, f"'{motion.name}' has {len(motion.adverbs)} adverb"
                    f"{'s' * (len(motion.adverbs) != 1)} ({listed}); this value is one too "
                    "many", extra.span)
         return motion
     given = {adverb.name: argument for adverb, argument in zip(motion.adverbs, adverb_args)}
     for name, argument in named.items():
         if motion.adverb(name) is None:
-            sink.error("S221", f"'{motion.name}' has no adverb '{name}'", argument.span,
+            sink.error(codes.UNKNOWN_ADVERB, f"'{motion.name}' has no adverb '{name}'", argument.span,
                        did_you_mean(name, [a.name for a in motion.adverbs], "adverbs"))
         elif name in given:
-            sink.error("S212", f"the adverb '{name}' is given twice", argument.span)
+            sink.error(codes.ARITY, f"the adverb '{name}' is given twice", argument.span)
         else:
             given[name] = argument
     for name, argument in given.items():
@@ -178,7 +178,7 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
         value = float(argument.value)
         if adverb is not None and not adverb.min <= value <= adverb.max:
             clamped = min(max(value, adverb.min), adverb.max)
-            sink.warning("S222", f"{name}={value:g} is outside {adverb.min:g}..{adverb.max:g}"
+            sink.warning(codes.ADVERB_RANGE, f"{name}={value:g} is outside {adverb.min:g}..{adverb.max:g}"
                          f" for '{motion.name}'; clamped to {clamped:g}", argument.span)
     return motion
 
@@ -188,14 +188,14 @@ def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None
     """All checks of one call; returns the gesture's motion when it is known."""
     entity = names.entities.get(call.receiver)
     if entity is None:
-        sink.error("S201", f"unknown entity '{call.receiver}' in action call",
+        sink.error(codes.UNKNOWN_ENTITY, f"unknown entity '{call.receiver}' in action call",
                    call.receiver_span, did_you_mean(call.receiver, names.entities, "entities"))
         return None
     if call.verb == "gesture":
         return check_gesture(call, entity, libraries.get(entity.name), sink)
     params = SIGNATURES.get(call.verb)
     if params is None:
-        sink.warning("S211", f"unknown verb '{call.verb}'; this action is skipped when baking",
+        sink.warning(codes.UNKNOWN_VERB, f"unknown verb '{call.verb}'; this action is skipped when baking",
                      call.verb_span, did_you_mean(call.verb, VERBS, "verbs"))
         return None
     bound = bind(call, call.verb, params, sink)
@@ -206,7 +206,7 @@ def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None
     elif call.verb == "signal":
         name = str(bound["perception"].value)
         if name not in names.perceptions:
-            sink.error("S203", f"unknown perception '{name}'", bound["perception"].span,
+            sink.error(codes.UNKNOWN_PERCEPTION, f"unknown perception '{name}'", bound["perception"].span,
                        did_you_mean(name, names.perceptions, "perceptions")
                        + "; declare it with <Perception name=\"...\"/> in <Body>")
     return None
@@ -216,7 +216,7 @@ def _check_state(call: Call, entity: Entity, bound: dict[str, Argument], sink: S
     name_arg = bound["name"]
     parameter = entity.state_parameter(str(name_arg.value))
     if parameter is None:
-        sink.error("S223", f"'{entity.name}' has no state parameter '{name_arg.value}'",
+        sink.error(codes.UNKNOWN_STATE_PARAMETER, f"'{entity.name}' has no state parameter '{name_arg.value}'",
                    name_arg.span, did_you_mean(str(name_arg.value),
                                                [p.name for p in entity.state_parameters],
                                                "state parameters"))
@@ -224,13 +224,13 @@ def _check_state(call: Call, entity: Entity, bound: dict[str, Argument], sink: S
     value_arg = bound["value"]
     value = value_arg.value
     if parameter.type != "bool" and isinstance(value, bool):
-        sink.error("S213", f"'{parameter.name}' is a {parameter.type} parameter; give a "
+        sink.error(codes.ARGUMENT_TYPE, f"'{parameter.name}' is a {parameter.type} parameter; give a "
                    "number, not true/false", value_arg.span)
         return
     number = float(value)
     if not parameter.min <= number <= parameter.max:
         clamped = min(max(number, parameter.min), parameter.max)
-        sink.warning("S224", f"{number:g} is outside {parameter.min:g}..{parameter.max:g} "
+        sink.warning(codes.STATE_VALUE_RANGE, f"{number:g} is outside {parameter.min:g}..{parameter.max:g} "
                      f"for '{parameter.name}'; clamped to {clamped:g}", value_arg.span)
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 from lxml import etree
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.library.decl import LibraryDecl
 
 _XS = "{http://www.w3.org/2001/XMLSchema}"
@@ -57,9 +57,9 @@ def read_library_decl_fast(path: Path, sink: Sink) -> LibraryDecl | None:
     build = getattr(reader, "_build", None)
     if schema is not None and build is not None:
         scratch = Sink()
-        data = read_bytes(path, scratch, "LP001")
-        text = check_encoding(data, str(path), scratch, "LP001") if data else None
-        root = parse(data, str(path), scratch, "LP001") if data and text else None
+        data = read_bytes(path, scratch, codes.LIBRARY_SCHEMA)
+        text = check_encoding(data, str(path), scratch, codes.LIBRARY_SCHEMA) if data else None
+        root = parse(data, str(path), scratch, codes.LIBRARY_SCHEMA) if data and text else None
         if root is not None and not scratch.diagnostics and schema.validate(root):
             try:
                 if _assertions_hold(root):

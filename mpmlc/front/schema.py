@@ -16,7 +16,7 @@ from typing import Any
 
 from lxml import etree
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.front.source import Source, Tag
 
 _XS = "{http://www.w3.org/2001/XMLSchema}"
@@ -161,7 +161,7 @@ def check_schema(root: Any, source: Source, elements: dict[int, Tag], sink: Sink
                      at_name)
         if any("Character content" in m for m in messages):
             span = _text_span(source, elements, root, span) or span
-        sink.error("X110", message, span, hint)
+        sink.error(codes.SCHEMA, message, span, hint)
     return False
 
 

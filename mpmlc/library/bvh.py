@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.footage import Footage, read_regular_file
 from mpmlc.motion import quat
 
@@ -195,14 +195,14 @@ def read_bvh(path: Path, sink: Sink, span: Span, label: str | None = None) -> Bv
     try:
         text = read_regular_file(path, MAX_BYTES).decode("utf-8", errors="replace")
     except OSError as exc:
-        sink.error("LP002", f"{label}: cannot read the footage ({exc.strerror or exc})", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: cannot read the footage ({exc.strerror or exc})", span,
                    hint="check the footage path, relative to the library file")
         return None
     lines = text.splitlines()
     try:
         return _parse(path, lines, sink, span, label)
     except _BvhError as exc:
-        sink.error("LP002", f"{label} line {exc.line}: {exc}", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label} line {exc.line}: {exc}", span,
                    hint="the file is not a valid BVH; re-export it")
         return None
 
@@ -230,7 +230,7 @@ def _parse(path: Path, lines: list[str], sink: Sink, span: Span, label: str) -> 
     counts = np.fromiter((len(t.split()) for _, t in data), dtype=np.int64, count=len(data))
     wrong = np.flatnonzero(counts != channels)
     if wrong.size and wrong[0] == len(data) - 1 and counts[-1] < channels:
-        sink.warning("LP002", f"{label} line {data[-1][0]}: the last motion line has "
+        sink.warning(codes.FOOTAGE_UNREADABLE, f"{label} line {data[-1][0]}: the last motion line has "
                      f"{counts[-1]} of {channels} values (cut short); it is dropped", span)
         data, wrong = data[:-1], wrong[:-1]
     if wrong.size:
@@ -241,7 +241,7 @@ def _parse(path: Path, lines: list[str], sink: Sink, span: Span, label: str) -> 
     if not data:
         raise _BvhError(n2, "no motion lines (no frames)")
     if declared != len(data):
-        sink.warning("LP002", f"{label}: declares Frames: {declared} but has {len(data)} "
+        sink.warning(codes.FOOTAGE_UNREADABLE, f"{label}: declares Frames: {declared} but has {len(data)} "
                      f"motion lines; the {len(data)} frames present are used", span,
                      hint=f"set 'Frames: {len(data)}' in the file")
     try:
@@ -259,7 +259,7 @@ def _parse(path: Path, lines: list[str], sink: Sink, span: Span, label: str) -> 
     if bad.any():
         f, c = (int(v) for v in np.argwhere(bad)[0])
         names = [(j.name, ch) for j in joints for ch in j.channels]
-        sink.error("LP041", f"{label} line {data[f][0]}: {int(bad.sum())} NaN or infinite "
+        sink.error(codes.BAD_VALUES, f"{label} line {data[f][0]}: {int(bad.sum())} NaN or infinite "
                    f"value(s), the first in frame {f}, channel {c + 1} ({names[c][0]} "
                    f"{names[c][1]})", span, hint="re-export the footage; every channel value "
                    "must be a finite number")

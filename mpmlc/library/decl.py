@@ -11,7 +11,6 @@ from pathlib import Path
 
 from mpmlc.diagnostics import Span
 
-
 # Every secondary motion (a breathing or swaying layer) takes these two binding slots,
 # declared as adverbs or not: the layer's amplitude (1 = as recorded) and rate (1 = the
 # footage's own speed). mpmlc/bake/layers.py interprets them.

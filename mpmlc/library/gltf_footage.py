@@ -29,9 +29,8 @@ from urllib.parse import unquote
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
-from mpmlc.library.footage import (Footage, check_finite, check_unit, find_flips,
-                                   read_regular_file)
+from mpmlc.diagnostics import Sink, Span, codes
+from mpmlc.library.footage import Footage, check_finite, check_unit, find_flips, read_regular_file
 from mpmlc.motion import quat, sampling
 
 MAX_BYTES = 512 * 1024 * 1024
@@ -112,10 +111,10 @@ def open_gltf(path: Path, sink: Sink, span: Span, label: str | None = None) -> G
     try:
         return _open(path)
     except GltfError as exc:
-        sink.error("LP002", f"{label}: {exc}", span, hint="re-export the glTF; the Khronos "
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: {exc}", span, hint="re-export the glTF; the Khronos "
                    "glTF-Validator shows what is wrong with it")
     except OSError as exc:
-        sink.error("LP002", f"{label}: cannot read the footage ({exc.strerror or exc})", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: cannot read the footage ({exc.strerror or exc})", span,
                    hint="check the footage path, relative to the library file")
     return None
 
@@ -361,22 +360,22 @@ def gltf_footage(gf: GltfFile, animation: str | None, sink: Sink, span: Span,
     label = label or gf.path.name
     names = animation_names(gf)
     if not names:
-        sink.error("LP002", f"{label}: the file has no animation", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: the file has no animation", span,
                    hint="export the action as a glTF animation")
         return None
     index = 0 if animation is None else (names.index(animation) if animation in names else -1)
     if index < 0:
-        sink.error("LP002", f"{label}: no animation named '{animation}' (it has: "
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: no animation named '{animation}' (it has: "
                    f"{', '.join(names[:20])})", span, hint="set animation= to one of these")
         return None
     where = f"{label}#{names[index]}"
     try:
         return _footage(gf, index, sink, span, where)
     except GltfError as exc:
-        sink.error("LP002", f"{where}: {exc}", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{where}: {exc}", span,
                    hint="re-export the glTF; the Khronos glTF-Validator shows what is wrong")
     except _Values as exc:
-        sink.error("LP041", f"{where}: {exc}", span,
+        sink.error(codes.BAD_VALUES, f"{where}: {exc}", span,
                    hint="re-export the footage; every key must be a finite number")
     return None
 

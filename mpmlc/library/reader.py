@@ -14,7 +14,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.decl import AdverbDecl, LibraryDecl, MotionDecl, PhaseDecl, SampleDecl
 from mpmlc.xmlsafe import check_encoding, parse, read_bytes
 
@@ -123,7 +123,7 @@ def _schema_errors(root: Any, file: str, lines: list[str], sink: Sink) -> bool:
             reason = f"the name '{name}' is used twice for a {tag} of this " + (
                 "library" if tag == "Motion" else "motion")
         where = element_span(file, lines, element) if element is not None else Span(file)
-        sink.error("LP001", f"{tag or 'library'}: {reason}" if tag else reason, where,
+        sink.error(codes.LIBRARY_SCHEMA, f"{tag or 'library'}: {reason}" if tag else reason, where,
                    hint="see schema/motion-library.xsd and docs/library.md")
     return found
 
@@ -136,13 +136,13 @@ def read_library_decl(path: Path, sink: Sink) -> LibraryDecl | None:
     are boundaries (LP010, LP011).
     """
     file = str(path)
-    data = read_bytes(path, sink, "LP001")
+    data = read_bytes(path, sink, codes.LIBRARY_SCHEMA)
     if data is None:
         return None
-    text = check_encoding(data, file, sink, "LP001")
+    text = check_encoding(data, file, sink, codes.LIBRARY_SCHEMA)
     if text is None:
         return None
-    root = parse(data, file, sink, "LP001")
+    root = parse(data, file, sink, codes.LIBRARY_SCHEMA)
     if root is None:
         return None
     lines = text.splitlines()

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.library.load import LoadedLibrary
 from mpmlc.library.rules_structure import TIME_SLACK
 from mpmlc.motion import quat, sampling
@@ -82,7 +82,7 @@ def check_hold_still(lib: LoadedLibrary, sink: Sink) -> None:
                 s, e = sample.boundaries[m], sample.boundaries[m + 1]
                 problem = _compare(track, names, s, e)
                 if problem:
-                    sink.error("LP030", f"motion '{motion.name}', sample '{sample.name}': hold "
+                    sink.error(codes.HOLD_NOT_STILL, f"motion '{motion.name}', sample '{sample.name}': hold "
                                f"phase '{motion.phases[m].name}' ({s:g} .. {e:g} s) cannot be "
                                f"skipped C1-safely: {problem}", sample.span,
                                hint="make the footage still over the hold (same pose at both "
@@ -108,7 +108,7 @@ def check_joint_sets(lib: LoadedLibrary, sink: Sink) -> None:
                 if missing:
                     parts.append(f"does not animate {', '.join(missing[:6])}"
                                  f"{' ...' * (len(missing) > 6)}")
-                sink.error("LP032", f"motion '{motion.name}', sample '{sample.name}' "
+                sink.error(codes.JOINT_SETS_DIFFER, f"motion '{motion.name}', sample '{sample.name}' "
                            f"{' and '.join(parts)}, unlike sample '{first[0].name}' (samples "
                            "of one motion must be structurally similar)", sample.span,
                            hint="key the same joints in every sample of the motion")
@@ -135,7 +135,7 @@ def check_rest_ends(lib: LoadedLibrary, sink: Sink) -> None:
                                               ("ends", motion.phases[-1]))):
                 j = int(np.argmax(angle[k]))
                 if angle[k, j] > REST_ANGLE:
-                    sink.warning("LP033", f"motion '{motion.name}', sample '{sample.name}': "
+                    sink.warning(codes.NOT_FROM_REST, f"motion '{motion.name}', sample '{sample.name}': "
                                  f"phase '{phase.name}' {end} at {t[k]:g} s "
                                  f"{math.degrees(angle[k, j]):.1f} deg from the rest pose at "
                                  f"joint '{skeleton.names[j]}' (tolerance "
@@ -159,7 +159,7 @@ def check_loop_seam(lib: LoadedLibrary, sink: Sink) -> None:
             s, e = sample.boundaries[0], sample.boundaries[-1]
             problem = _compare(track, names, e, s, "backward", "forward")
             if problem:
-                sink.error("LP040", f"motion '{motion.name}', sample '{sample.name}': the loop "
+                sink.error(codes.LOOP_SEAM, f"motion '{motion.name}', sample '{sample.name}': the loop "
                            f"seam ({e:g} s back to {s:g} s) is not C1: {problem}", sample.span,
                            hint="make the last key equal the first, with the same tangent")
 
@@ -172,7 +172,7 @@ def check_sign_flips(lib: LoadedLibrary, sink: Sink) -> None:
                 continue
             joint, at = footage.flips[0]
             others = len(footage.flips) - 1
-            sink.warning("LP050", f"motion '{motion.name}', sample '{sample.name}': "
+            sink.warning(codes.SIGN_FLIP, f"motion '{motion.name}', sample '{sample.name}': "
                          f"{footage.label} rotation keys of joint '{joint}' flip sign at "
                          f"{at:g} s" + (f" (and {others} more joint(s))" if others else "")
                          + "; some viewers spin the joint the long way round", sample.span,

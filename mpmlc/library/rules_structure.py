@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.library.load import LoadedLibrary
 
 TIME_SLACK = 1e-3  # seconds
@@ -33,7 +33,7 @@ def check_boundaries(lib: LoadedLibrary, sink: Sink) -> None:
             b = np.asarray(sample.boundaries, dtype=np.float64)
             where = _where(motion.name, sample.name)
             if b.size != n + 1:
-                sink.error("LP010", f"{where}: {b.size} boundaries, but the motion's {n} "
+                sink.error(codes.BOUNDARY_COUNT, f"{where}: {b.size} boundaries, but the motion's {n} "
                            f"phases need {n + 1}", sample.span,
                            hint="one <Boundary> before each phase and one after the last")
             ordered = True
@@ -41,22 +41,22 @@ def check_boundaries(lib: LoadedLibrary, sink: Sink) -> None:
                 span = sample.boundary_spans[i] if i < len(sample.boundary_spans) \
                     else sample.span
                 if not math.isfinite(b[i]):
-                    sink.error("LP011", f"{where}: boundary {i} is not a finite time", span)
+                    sink.error(codes.BOUNDARY_ORDER, f"{where}: boundary {i} is not a finite time", span)
                     ordered = False
                 elif i and math.isfinite(b[i - 1]) and b[i] <= b[i - 1]:
-                    sink.error("LP011", f"{where}: boundary {i} ({b[i]:g} s) is not after "
+                    sink.error(codes.BOUNDARY_ORDER, f"{where}: boundary {i} ({b[i]:g} s) is not after "
                                f"boundary {i - 1} ({b[i - 1]:g} s)", span,
                                hint="boundaries must be strictly increasing")
                     ordered = False
                 elif track is not None and not (track.times[0] - TIME_SLACK <= b[i]
                                                 <= track.times[-1] + TIME_SLACK):
-                    sink.error("LP011", f"{where}: boundary {i} ({b[i]:g} s) is outside the "
+                    sink.error(codes.BOUNDARY_ORDER, f"{where}: boundary {i} ({b[i]:g} s) is outside the "
                                f"footage ({track.times[0]:g} .. {track.times[-1]:g} s)", span,
                                hint="boundaries are seconds of the footage")
             if ordered and b.size == n + 1:
                 lengths = np.diff(b)
                 for m in np.flatnonzero(lengths < SHORT_PHASE).tolist():
-                    sink.warning("LP012", f"{where}: phase '{motion.phases[m].name}' lasts "
+                    sink.warning(codes.SHORT_PHASE, f"{where}: phase '{motion.phases[m].name}' lasts "
                                  f"{lengths[m] * 1000:.1f} ms, less than one frame at 60 fps "
                                  f"({SHORT_PHASE * 1000:.1f} ms)", sample.boundary_spans[m + 1]
                                  if m + 1 < len(sample.boundary_spans) else sample.span,
@@ -67,7 +67,7 @@ def check_phase_count(lib: LoadedLibrary, sink: Sink) -> None:
     """LP013: a gesture needs an entry, an essential part and an exit."""
     for motion in lib.decl.motions:
         if motion.kind == "gesture" and len(motion.phases) < 3:
-            sink.error("LP013", f"gesture '{motion.name}' has {len(motion.phases)} phase(s); "
+            sink.error(codes.TOO_FEW_PHASES, f"gesture '{motion.name}' has {len(motion.phases)} phase(s); "
                        "a gesture needs at least 3 (entry, essential part, exit)", motion.span,
                        hint="split the footage into prepare / stroke ... / return phases")
 
@@ -79,7 +79,7 @@ def check_positions(lib: LoadedLibrary, sink: Sink) -> None:
         for sample in motion.samples:
             where = _where(motion.name, sample.name)
             if len(sample.position) != dims:
-                sink.error("LP020", f"{where}: position has {len(sample.position)} "
+                sink.error(codes.BAD_POSITION, f"{where}: position has {len(sample.position)} "
                            f"coordinate(s), the motion has {dims} adverb(s)"
                            + (f" ({', '.join(a.name for a in motion.adverbs)})" if dims else ""),
                            sample.span, hint="one number per adverb, in the adverbs' order"
@@ -87,7 +87,7 @@ def check_positions(lib: LoadedLibrary, sink: Sink) -> None:
                 continue
             for adverb, value in zip(motion.adverbs, sample.position):
                 if not adverb.min <= value <= adverb.max:
-                    sink.error("LP020", f"{where}: {adverb.name} = {value:g} is outside "
+                    sink.error(codes.BAD_POSITION, f"{where}: {adverb.name} = {value:g} is outside "
                                f"{adverb.min:g} .. {adverb.max:g}", sample.span)
 
 
@@ -111,7 +111,7 @@ def check_same_positions(lib: LoadedLibrary, sink: Sink) -> None:
             if len(motion.adverbs) == 0 and len(motion.samples) > 1:
                 first = motion.samples[0]
                 for s in motion.samples[1:]:
-                    sink.error("LP021", f"motion '{motion.name}' has no adverbs, so samples "
+                    sink.error(codes.SAME_POSITION, f"motion '{motion.name}' has no adverbs, so samples "
                                f"'{first.name}' and '{s.name}' sit at the same (empty) "
                                "position", s.span, hint="add an adverb, or keep one sample")
             continue
@@ -121,7 +121,7 @@ def check_same_positions(lib: LoadedLibrary, sink: Sink) -> None:
             a, b = motion.samples[int(i)], motion.samples[int(j)]
             if any(np.nonzero(close[:, int(j)])[0] < i):
                 continue  # reported against an earlier twin
-            sink.error("LP021", f"motion '{motion.name}': samples '{a.name}' and '{b.name}' "
+            sink.error(codes.SAME_POSITION, f"motion '{motion.name}': samples '{a.name}' and '{b.name}' "
                        f"are at the same position ({', '.join(f'{v:g}' for v in b.position)})",
                        b.span, hint="move one of them, or drop it")
 
@@ -145,7 +145,7 @@ def check_expression_holes(lib: LoadedLibrary, sink: Sink) -> None:
             hi = np.array([a.max for a in motion.adverbs])
             at = lo + points[worst] * (hi - lo)
             where = ", ".join(f"{a.name}={v:.3g}" for a, v in zip(motion.adverbs, at))
-            sink.warning("LP022", f"motion '{motion.name}': expression-space hole at "
+            sink.warning(codes.EXPRESSION_HOLE, f"motion '{motion.name}': expression-space hole at "
                          f"({where}): the nearest sample is {nearest[worst]:.3f} away "
                          f"(normalised), above {limit:.3f} = half the box diagonal / "
                          f"K^(1/D) for K={count}, D={dims}", motion.span,
@@ -168,7 +168,7 @@ def check_vital_entry_exit(lib: LoadedLibrary, sink: Sink) -> None:
         last = len(motion.phases) - 1
         for i, phase in enumerate(motion.phases):
             if phase.vital and i in (0, last):
-                sink.warning("LP031", f"motion '{motion.name}': phase '{phase.name}' is the "
+                sink.warning(codes.VITAL_ENTRY_EXIT, f"motion '{motion.name}': phase '{phase.name}' is the "
                              f"{'first' if i == 0 else 'last'} phase (the "
                              f"{'entry from' if i == 0 else 'exit to'} rest) and is marked "
                              "vital; entry and exit are skipped between gestures, so the flag "

@@ -10,10 +10,16 @@ from pathlib import Path
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.bvh import BvhFile, bvh_hierarchy
-from mpmlc.library.gltf_footage import (GltfError, GltfFile, ancestors_transform, node_local,
-                                        node_name, read_accessor)
+from mpmlc.library.gltf_footage import (
+    GltfError,
+    GltfFile,
+    ancestors_transform,
+    node_local,
+    node_name,
+    read_accessor,
+)
 from mpmlc.library.types import Skeleton, SkinnedMesh
 from mpmlc.motion import quat
 
@@ -71,7 +77,7 @@ def _check_names(names: tuple[str, ...], sink: Sink, span: Span, label: str) -> 
     seen: set[str] = set()
     for n in names:
         if n in seen:
-            sink.error("LP003", f"{label}: two joints are named '{n}' (footage is matched "
+            sink.error(codes.SKELETON_MISMATCH, f"{label}: two joints are named '{n}' (footage is matched "
                        "by joint name)", span, hint="give every joint a unique name")
             return False
         seen.add(n)
@@ -95,13 +101,13 @@ def skeleton_from_gltf(gf: GltfFile, sink: Sink, span: Span) -> Skeleton | None:
     label = gf.path.name
     skins = gf.doc.skins or []
     if not skins:
-        sink.error("LP002", f"{label}: the skeleton file has no skin", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: the skeleton file has no skin", span,
                    hint="export the armature with its skinned mesh")
         return None
     try:
         return _skin(gf, 0, sink, span, label)
     except GltfError as exc:
-        sink.error("LP002", f"{label}: {exc}", span)
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: {exc}", span)
         return None
 
 
@@ -122,7 +128,7 @@ def _skin(gf: GltfFile, skin_index: int, sink: Sink, span: Span, label: str) -> 
         skin_parent[j] = a
     roots = [j for j in joints if skin_parent[j] is None]
     if len(roots) != 1:
-        sink.error("LP003", f"{label}: the skin's joints form {len(roots)} trees, not one "
+        sink.error(codes.SKELETON_MISMATCH, f"{label}: the skin's joints form {len(roots)} trees, not one "
                    f"(roots: {', '.join(node_name(gf, r) for r in roots[:6])})", span,
                    hint="parent every joint under one root joint")
         return None

@@ -14,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document
 from mpmlc.library.types import Library
 from mpmlc.timeline.types import Caption, EntityTrack, StateCurve, Timeline, TraceEvent
@@ -51,7 +51,7 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
                     nxt = deps[node][k]
                     if state[nxt] == 1:
                         a = task.actions[node]
-                        sink.error("T302", f"in task '{task.name}', the start references of "
+                        sink.error(codes.SYNC_CYCLE, f"in task '{task.name}', the start references of "
                                    "these actions wait on each other: "
                                    + ", ".join(task.actions[s].id or str(s + 1)
                                                for s, _ in stack), a.span)
@@ -79,7 +79,7 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
     for name, when in options.events:
         if name not in declared:
             known = ", ".join(sorted(declared)) or "none"
-            sink.error("T304", f"outside event '{name}@{when:g}' names no declared perception",
+            sink.error(codes.BAD_EVENT, f"outside event '{name}@{when:g}' names no declared perception",
                        hint=f"declared perceptions: {known}")
             bad = True
     if bad or not check_sync_cycles(document, sink):

@@ -62,7 +62,7 @@ from typing import Any
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Action, Document, Task
 from mpmlc.library.types import Library
 from mpmlc.motion.shepard import shepard_weights
@@ -280,7 +280,7 @@ class Scheduler:
         while not self.failed:
             budget -= 1
             if budget < 0:
-                self.sink.error("T300", f"the timeline needs more than {EVENT_BUDGET} events; "
+                self.sink.error(codes.MAX_DURATION, f"the timeline needs more than {EVENT_BUDGET} events; "
                                 "it does not come to an end")
                 self.failed = True
                 break
@@ -294,7 +294,7 @@ class Scheduler:
             if t == math.inf:
                 break
             if t > self.max_duration:
-                self.sink.error("T300", f"the timeline runs past --max-duration "
+                self.sink.error(codes.MAX_DURATION, f"the timeline runs past --max-duration "
                                 f"({self.max_duration:g} s): something still happens at "
                                 f"{t:.3f} s", hint="raise --max-duration, or check for "
                                 "perceptions that keep restarting tasks")
@@ -316,7 +316,7 @@ class Scheduler:
             stuck = [r for r in self.active if r.state != "done"]
             for r in stuck:
                 pending = [a.label for a in r.actions if a.status != "ended"]
-                self.sink.error("T302", f"task '{r.task.name}' can never go on: actions "
+                self.sink.error(codes.SYNC_CYCLE, f"task '{r.task.name}' can never go on: actions "
                                 f"{', '.join(pending)} wait on start references that are "
                                 "never met", r.task.span)
                 self.failed = True
@@ -353,7 +353,7 @@ class Scheduler:
         count = self.fired.get(name, 0) + 1
         self.fired[name] = count
         if count > STORM_LIMIT:
-            self.sink.error("T301", f"perception '{name}' fired more than {STORM_LIMIT} "
+            self.sink.error(codes.PERCEPTION_STORM, f"perception '{name}' fired more than {STORM_LIMIT} "
                             f"times (at {t:.3f} s): a perception storm",
                             hint="tasks that signal each other without end")
             self.failed = True
@@ -624,7 +624,7 @@ class Scheduler:
         ref = a.action.start
         assert ref is not None
         if a.action.call is not None:
-            self.sink.note("T308", f"'{a.label}' is skipped: word {ref.word} of "
+            self.sink.note(codes.SYNC_POINT_CUT, f"'{a.label}' is skipped: word {ref.word} of "
                            f"'{ref.action_id}' was never said (an interruption cut the "
                            "speech)", a.action.call.span)
         self.trace(t, a.receiver, "skipped", a.run.task.name, a.label, verb=a.verb,
@@ -764,7 +764,7 @@ class Scheduler:
             return
         a.status, a.start = "running", t
         if verb not in KNOWN_VERBS:
-            self.sink.warning("T307", f"'{verb}' is not a verb mpmlc knows; the action is "
+            self.sink.warning(codes.SKIPPED_VERB, f"'{verb}' is not a verb mpmlc knows; the action is "
                               "skipped", call.verb_span)
             self.trace(t, who, "skipped", r.task.name, a.label, verb=verb)
             self.end_action(a, t, log=False)
@@ -897,7 +897,7 @@ class Scheduler:
             when = "late" if miss > 0 else "early"
             motion = a.request.motion.name if a.request is not None else ""
             self.sink.warning(
-                "T303", f"gesture '{motion}' could not align phase "
+                codes.ALIGNMENT_MISSED, f"gesture '{motion}' could not align phase "
                 f"'{a.action.align}' to {target:.3f} s: it begins at {t:.3f} s, "
                 f"{abs(miss):.3f} s {when}", a.action.span,
                 hint="give the gesture more room before its sync point")
