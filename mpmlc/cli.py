@@ -14,7 +14,7 @@ import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn, TypeVar
+from typing import Any, NoReturn, TypeVar, overload
 
 import click
 
@@ -48,6 +48,10 @@ class Report:
     debug: bool = False
 
 
+@overload
+def _report_options(func: F) -> F: ...
+@overload
+def _report_options(func: None = None, *, format_help: str = ...) -> Callable[[F], F]: ...
 def _report_options(func: F | None = None, *,
                     format_help: str = "How to print diagnostics.") -> Any:
     """The options every checking command shares (cli.md, 'Common options').
@@ -236,7 +240,8 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
             continue
         parsed = _parse_event(text)
         if parsed is None:
-            sink.error(codes.BAD_EVENT, f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
+            sink.error(codes.BAD_EVENT,
+                       f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
                        len(line)), hint="for example: user_waves@12.5")
         else:
             events.append(parsed)
@@ -255,8 +260,9 @@ def _timeline_flags(func: F) -> F:
     func = click.option("--max-duration", type=click.FloatRange(min=0.1, max=86400.0),
                         default=3600.0, show_default=True,
                         help="Refuse a timeline longer than this many seconds.")(func)
-    func = click.option("--events", "events_file", type=click.Path(dir_okay=False,
-                        path_type=Path), help="A file of outside events, NAME@SECONDS a line.")(func)
+    func = click.option("--events", "events_file",
+                        type=click.Path(dir_okay=False, path_type=Path),
+                        help="A file of outside events, NAME@SECONDS a line.")(func)
     func = click.option("--event", multiple=True, callback=_event_option, metavar="NAME@SECONDS",
                         help="Fire a perception from outside: NAME@SECONDS (repeatable).")(func)
     return func

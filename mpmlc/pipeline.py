@@ -11,9 +11,10 @@ that `mpmlc validate` starts fast.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 from mpmlc.diagnostics import Sink
 from mpmlc.front.model import Document
@@ -56,7 +57,7 @@ def validate(path: Path, options: FrontOptions, sink: Sink) -> Document | None:
 
 
 def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
-             sink: Sink) -> "Timeline | None":
+             sink: Sink) -> Timeline | None:
     """Front end, libraries, then the reactive schedule (no poses written)."""
     document = validate(path, front, sink)
     if document is None or sink.has_errors:
@@ -66,19 +67,19 @@ def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
 
     libraries = {}
     for entity in document.entities:
-        if entity.animated and entity.library_path is not None:
-            if entity.library_path not in libraries:
-                library = load_library(entity.library_path, sink)
-                if library is None:
-                    return None
-                libraries[entity.library_path] = library
+        if (entity.animated and entity.library_path is not None
+                and entity.library_path not in libraries):
+            library = load_library(entity.library_path, sink)
+            if library is None:
+                return None
+            libraries[entity.library_path] = library
     if sink.has_errors:
         return None
     return build_timeline(document, libraries, options, sink)
 
 
 def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,
-         progress: Progress | None = None) -> "Timeline | None":
+         progress: Progress | None = None) -> Timeline | None:
     """Simulate, then evaluate every frame and write the glTF (and trace, captions)
     atomically. Returns the timeline when the output was written."""
     timeline = simulate(path, front, options.timeline, sink)

@@ -89,7 +89,8 @@ def check_encoding(data: bytes, file: str, sink: Sink, code: Code) -> str | None
     name = declared.group(1).lower().replace(b"_", b"-") if declared else b"utf-8"
     # Published documents of the 2000s may declare Latin-1: when the bytes are plain ASCII
     # they read the same in UTF-8, so only a non-ASCII byte makes the declaration matter.
-    if name not in _UTF8_NAMES and not (name in _ASCII_COMPATIBLE and data.isascii()):
+    if (declared is not None and name not in _UTF8_NAMES
+            and not (name in _ASCII_COMPATIBLE and data.isascii())):
         sink.error(_pick(code, codes.BAD_ENCODING),
                    f"the declared encoding '{declared.group(1).decode('ascii')}' is not "
                    "supported; mpmlc reads UTF-8 only", Span.at(file, 1, 1),

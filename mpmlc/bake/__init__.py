@@ -28,16 +28,18 @@ MAX_FPS = 240.0
 MAX_JOINT_FRAMES = 50_000_000
 
 
-def _check_options(options: "BakeOptions", sink: Sink) -> bool:
+def _check_options(options: BakeOptions, sink: Sink) -> bool:
     span = Span(str(options.output))
     if options.output.suffix.lower() not in (".glb", ".gltf"):
         sink.error(codes.BAD_OUTPUT_NAME, f"'{options.output}' must end in .glb or .gltf", span)
         return False
     if not (math.isfinite(options.fps) and 0.0 < options.fps <= MAX_FPS):
-        sink.error(codes.BAD_OPTION, f"--fps must be above 0 and at most {MAX_FPS:g}, not {options.fps}")
+        sink.error(codes.BAD_OPTION,
+                   f"--fps must be above 0 and at most {MAX_FPS:g}, not {options.fps}")
         return False
     if not (math.isfinite(options.tolerance) and 0.0 <= options.tolerance <= 0.5):
-        sink.error(codes.BAD_OPTION, f"--tolerance must be between 0 and 0.5 rad, not {options.tolerance}")
+        sink.error(codes.BAD_OPTION,
+                   f"--tolerance must be between 0 and 0.5 rad, not {options.tolerance}")
         return False
     return True
 
@@ -59,8 +61,8 @@ def _mask_gltf(gltf: Any, secrets: Collection[str]) -> None:
         gltf.extras = mask_all(gltf.extras, secrets)
 
 
-def render_outputs(timeline: "Timeline", options: "BakeOptions",
-                   progress: "Progress | None" = None,
+def render_outputs(timeline: Timeline, options: BakeOptions,
+                   progress: Progress | None = None,
                    secrets: Collection[str] = ()) -> list[tuple[Path, bytes]]:
     """Every output file's bytes, in memory: [(path, data), ...], glTF first; the values
     in ``secrets`` (password-like properties) are masked in all of them."""
@@ -92,8 +94,8 @@ def render_outputs(timeline: "Timeline", options: "BakeOptions",
     return files
 
 
-def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
-                  progress: "Progress | None" = None) -> bool:
+def bake_timeline(timeline: Timeline, options: BakeOptions, sink: Sink,
+                  progress: Progress | None = None) -> bool:
     """Write the glTF (and the trace and captions when asked) atomically.
 
     Returns True when every output was written; otherwise diagnostics are in ``sink``
@@ -104,7 +106,8 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
     if not _check_options(options, sink):
         return False
     if not timeline.tracks:
-        sink.error(codes.NOTHING_TO_BAKE, "nothing to bake: no human entity with a skeleton to animate",
+        sink.error(codes.NOTHING_TO_BAKE,
+                   "nothing to bake: no human entity with a skeleton to animate",
                    hint="give an entity type=\"human\" and a model or motions resource")
         return False
     joints = sum(len(track.library.skeleton.names) for track in timeline.tracks)
@@ -121,7 +124,8 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
     except OSError as exc:
         reason = exc.strerror or exc.__class__.__name__
         target = Path(exc.filename) if exc.filename else options.output
-        sink.error(codes.OUTPUT_UNWRITABLE, f"cannot write '{target}': {reason}", Span(str(options.output)))
+        sink.error(codes.OUTPUT_UNWRITABLE,
+                   f"cannot write '{target}': {reason}", Span(str(options.output)))
         return False
     if progress is not None:
         progress(1.0)

@@ -8,6 +8,7 @@ KeyboardInterrupt) every temporary file is removed and existing outputs are unto
 
 from __future__ import annotations
 
+import contextlib
 import os
 import secrets
 import signal
@@ -71,7 +72,5 @@ def write_all(files: list[tuple[Path, bytes]]) -> None:
         raise OSError(exc.errno, exc.strerror or str(exc), str(target)) from exc
     finally:
         for temp, _ in staged:
-            try:
+            with contextlib.suppress(OSError):  # never created, or already renamed
                 os.unlink(temp)
-            except OSError:  # never created, or already renamed
-                pass

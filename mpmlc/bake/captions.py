@@ -20,7 +20,7 @@ def timestamp(seconds: float) -> str:
     >>> timestamp(3725.5)
     '01:02:05.500'
     """
-    millis = int(round(max(seconds, 0.0) * 1000.0))
+    millis = round(max(seconds, 0.0) * 1000.0)
     h, rest = divmod(millis, 3_600_000)
     m, rest = divmod(rest, 60_000)
     s, ms = divmod(rest, 1000)
@@ -54,7 +54,7 @@ def captions_json(timeline: Timeline) -> list[dict[str, Any]]:
 
 
 def webvtt(timeline: Timeline, secrets: Iterable[str] = ()) -> bytes:
-    """The caption file's bytes (UTF-8, LF line ends); secrets masked (mpmlc/diagnostics/core.py)."""
+    """The caption file's bytes (UTF-8, LF line ends); secrets masked (diagnostics/core.py)."""
     from mpmlc.diagnostics.core import mask
 
     lines = ["WEBVTT", ""]

@@ -102,7 +102,7 @@ def _from_y(d: np.ndarray) -> np.ndarray:
 
 def capsule_figure(skeleton: Skeleton) -> SkinnedMesh:
     """A capsule per bone, rigidly skinned to the bone's parent joint."""
-    rot, pos = rest_world(skeleton)
+    _rot, pos = rest_world(skeleton)
     parents = np.asarray(skeleton.parents)
     count = parents.shape[0]
     has_child = np.zeros(count, dtype=bool)

@@ -22,8 +22,10 @@ from typing import Any
 import numpy as np
 import pygltflib
 
-_COMPONENT = {np.dtype(np.float32): pygltflib.FLOAT, np.dtype(np.uint16): pygltflib.UNSIGNED_SHORT,
-              np.dtype(np.uint32): pygltflib.UNSIGNED_INT, np.dtype(np.uint8): pygltflib.UNSIGNED_BYTE}
+_COMPONENT = {np.dtype(np.float32): pygltflib.FLOAT,
+              np.dtype(np.uint16): pygltflib.UNSIGNED_SHORT,
+              np.dtype(np.uint32): pygltflib.UNSIGNED_INT,
+              np.dtype(np.uint8): pygltflib.UNSIGNED_BYTE}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 
 
@@ -56,9 +58,9 @@ class Node:
     name: str
     translation: tuple[float, float, float] | None = None
     rotation: tuple[float, float, float, float] | None = None
-    children: list["Node"] = field(default_factory=list)
+    children: list[Node] = field(default_factory=list)
     mesh: Mesh | None = None
-    skin: "Skin | None" = None
+    skin: Skin | None = None
     extras: dict[str, Any] | None = None
 
 

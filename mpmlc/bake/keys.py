@@ -29,7 +29,8 @@ def _slerp(a: np.ndarray, b: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 
 def _lerp(a: np.ndarray, b: np.ndarray, u: np.ndarray) -> np.ndarray:
-    return a + u[:, None] * (b - a)
+    result: np.ndarray = a + u[:, None] * (b - a)
+    return result
 
 
 def _rotation_error(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -37,7 +38,8 @@ def _rotation_error(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _translation_error(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.linalg.norm(a - b, axis=-1)
+    result: np.ndarray = np.linalg.norm(a - b, axis=-1)
+    return result
 
 
 def _reduce(times: np.ndarray, values: np.ndarray, tolerance: float, interp: Interp,

@@ -73,7 +73,8 @@ def layer_phase(track: EntityTrack, motion: MotionData, times: np.ndarray,
     grid = np.linspace(0.0, steps / _RATE_GRID_HZ, steps + 1)
     r = np.asarray(slot_values(track, motion, "rate", grid), dtype=np.float64)
     integral = np.concatenate([[0.0], np.cumsum(0.5 * (r[1:] + r[:-1]) * np.diff(grid))])
-    return np.interp(times, grid, integral)
+    result: np.ndarray = np.interp(times, grid, integral)
+    return result
 
 
 def _active_joints(motion: MotionData, rest: np.ndarray) -> np.ndarray:

@@ -34,7 +34,7 @@ class Span:
     end_column: int = 0
 
     @staticmethod
-    def at(file: str, line: int, column: int = 1, length: int = 1) -> "Span":
+    def at(file: str, line: int, column: int = 1, length: int = 1) -> Span:
         """A span of `length` characters on one line.
 
         >>> Span.at("a.mpml", 3, 5, 2)
@@ -42,7 +42,7 @@ class Span:
         """
         return Span(file, line, column, line, column + max(length, 1))
 
-    def shifted(self, line: int, column: int, length: int) -> "Span":
+    def shifted(self, line: int, column: int, length: int) -> Span:
         """A span inside the text that starts at this span (same file)."""
         return Span.at(self.file, line, column, length)
 

@@ -17,7 +17,7 @@ from mpmlc.diagnostics.core import Diagnostic, Severity
 Styled = list[tuple[str, str]]  # (text, style name: "" plain, or error/warning/note/code/...)
 
 _MAX_SOURCE_LINE = 200  # long lines are cut around the span
-_CONTROLS = {c: "\ufffd" for c in (*range(0x00, 0x20), 0x7f) if c != 0x09}
+_CONTROLS = {c: "\ufffd" for c in (*range(0x20), 0x7f) if c != 0x09}
 
 
 class SourceCache:

@@ -9,6 +9,7 @@ One public function, `load_document`. It imports neither numpy nor pygltflib, so
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import os
 import tempfile
@@ -116,7 +117,8 @@ def _parse(text: str, file: str, sink: Sink) -> Any:
     again = Sink()
     if parse(fixed.encode("utf-8"), file, again, codes.NOT_WELL_FORMED) is None:
         # something else is wrong as well: say so, once
-        sink.extend([_reword(d) for d in again.diagnostics if d.code != codes.TYPOGRAPHIC_MARKUP][:1])
+        others = [d for d in again.diagnostics if d.code != codes.TYPOGRAPHIC_MARKUP]
+        sink.extend([_reword(d) for d in others][:1])
     return None
 
 
@@ -154,16 +156,12 @@ def _write_atomically(path: Path, text: str, bom: bool) -> None:
             out.write(data)
             out.flush()
             os.fsync(out.fileno())
-        try:
+        with contextlib.suppress(OSError):
             os.chmod(temp, path.stat().st_mode & 0o7777)
-        except OSError:
-            pass
         os.replace(temp, path)
     except BaseException:
-        try:
+        with contextlib.suppress(OSError):
             os.unlink(temp)
-        except OSError:
-            pass
         raise
 
 
@@ -189,10 +187,12 @@ def rewrite_typography(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] =
         try:
             _write_atomically(path, text, data.startswith(b"\xef\xbb\xbf"))
         except OSError as exc:
-            sink.error(codes.UNREADABLE_FILE, f"cannot rewrite the file: {exc.strerror or type(exc).__name__}",
+            sink.error(codes.UNREADABLE_FILE,
+                       f"cannot rewrite the file: {exc.strerror or type(exc).__name__}",
                        Span(str(path)))
             return 0
-        sink.note(codes.TYPOGRAPHY_FIXED, f"rewrote {count} typographic character{'s' * (count != 1)} to "
+        sink.note(codes.TYPOGRAPHY_FIXED,
+                  f"rewrote {count} typographic character{'s' * (count != 1)} to "
                   "ASCII", Span(str(path)))
     return count
 

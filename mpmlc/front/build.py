@@ -101,7 +101,8 @@ class Builder:
     def document(self, root: Any, path: Path) -> Document:
         version = root.get("version", "")
         if version.strip() != "1.0":
-            self.sink.error(codes.UNKNOWN_VERSION, f"MPML3D version '{version}' is not known; mpmlc reads "
+            self.sink.error(codes.UNKNOWN_VERSION,
+                            f"MPML3D version '{version}' is not known; mpmlc reads "
                             "version 1.0", self.locate.attribute(root, "version"),
                             hint='write version="1.0"')
         head = root.find("Head")
@@ -149,7 +150,8 @@ class Builder:
                 values[p.name] = value
         span = self.locate.element(element)
         if kind != "human":
-            self.sink.note(codes.NO_HUMAN_ENTITY, f"'{name}' has type '{kind}': a static prop (only "
+            self.sink.note(codes.NO_HUMAN_ENTITY,
+                           f"'{name}' has type '{kind}': a static prop (only "
                            "type=\"human\" is animated)", self.locate.attribute(element, "type"))
         model, library, library_span = self.resources(element, kind == "human", resources)
         decl = self.library(library, library_span) if kind == "human" and library else None
@@ -182,12 +184,14 @@ class Builder:
             if value:
                 self.secrets.add(value)
                 self.sink.redact.add(value)
-            self.sink.warning(codes.PASSWORD_PROPERTY, f"'{name}' holds a credential: it is never copied into "
+            self.sink.warning(codes.PASSWORD_PROPERTY,
+                              f"'{name}' holds a credential: it is never copied into "
                               "any output, and it should not be in a document you share",
                               self.locate.attribute(element, "name"),
                               hint="keep credentials out of presentation files")
         elif name not in KNOWN_PROPERTIES:
-            self.sink.note(codes.UNKNOWN_PROPERTY, f"property '{name}' is not interpreted by mpmlc (kept as "
+            self.sink.note(codes.UNKNOWN_PROPERTY,
+                           f"property '{name}' is not interpreted by mpmlc (kept as "
                            "metadata)", self.locate.attribute(element, "name"))
         return Property(name, value, span, secret)
 
@@ -201,7 +205,8 @@ class Builder:
             words = {"position": "three numbers x, y, z in metres",
                      "orientation": "one number, the yaw in degrees",
                      "speech_rate": "one number, words per minute"}[p.name]
-            self.sink.error(codes.BAD_PROPERTY, f"the {p.name} '{p.value}' cannot be read: it must be "
+            self.sink.error(codes.BAD_PROPERTY,
+                            f"the {p.name} '{p.value}' cannot be read: it must be "
                             f"{words}", p.span, hint={
                                 "position": "for example 70.0, 4.5, -20.0",
                                 "orientation": "for example 90",
@@ -211,7 +216,8 @@ class Builder:
         if any(abs(v) > limit for v in parsed):  # type: ignore[arg-type]
             unit = {"position": "metres", "orientation": "degrees",
                     "speech_rate": "words per minute"}[p.name]
-            self.sink.error(codes.BAD_PROPERTY, f"the {p.name} '{p.value}' is out of range: at most "
+            self.sink.error(codes.BAD_PROPERTY,
+                            f"the {p.name} '{p.value}' is out of range: at most "
                             f"{limit:g} {unit}" + (" from the origin" * (p.name == "position")),
                             p.span)
             return None
@@ -219,7 +225,8 @@ class Builder:
             return (float(parsed[0]), float(parsed[1]), float(parsed[2]))  # type: ignore[arg-type]
         value = float(parsed[0])  # type: ignore[arg-type]
         if p.name == "speech_rate" and value < 1:
-            self.sink.error(codes.BAD_PROPERTY, f"speech_rate must be at least 1 word per minute, not "
+            self.sink.error(codes.BAD_PROPERTY,
+                            f"speech_rate must be at least 1 word per minute, not "
                             f"{value:g}", p.span, hint="for example 150")
             return None
         return value
@@ -230,7 +237,8 @@ class Builder:
         digits = text.lstrip("+-").lstrip("0")
         if len(digits) <= 10 and abs(int(text)) <= MAX_PRIORITY:
             return int(text)
-        self.sink.error(codes.BAD_NUMBER, f"priority {text[:12]}{'...' * (len(text) > 12)} is out of "
+        self.sink.error(codes.BAD_NUMBER,
+                        f"priority {text[:12]}{'...' * (len(text) > 12)} is out of "
                         f"range: at most {MAX_PRIORITY:,} either way",
                         self.locate.attribute(task, "priority"),
                         hint="priorities only compare; small numbers like 0, 5, 10 will do")
@@ -261,7 +269,8 @@ class Builder:
             return found.path
         what = "model" if kind == "model" else "motion library"
         if found.escaped:
-            self.sink.error(codes.RESOURCE_ESCAPE, f"the {what} '{value}' leaves the document folder and "
+            self.sink.error(codes.RESOURCE_ESCAPE,
+                            f"the {what} '{value}' leaves the document folder and "
                             "every resource folder", span,
                             hint="put the file beside the document or in a --resources folder")
         else:
@@ -297,7 +306,8 @@ class Builder:
         span = self.locate.element(element)
         if not low <= default <= high:
             which = "min" if default < low else "max"
-            self.sink.error(codes.MIN_DEFAULT_MAX, f"state parameter '{name}': min <= default <= max does not "
+            self.sink.error(codes.MIN_DEFAULT_MAX,
+                            f"state parameter '{name}': min <= default <= max does not "
                             f"hold ({low:g} <= {default:g} <= {high:g})",
                             self.locate.attribute(element, "default" if low <= high else "max"),
                             hint=f"move default inside {low:g}..{high:g}" if low <= high
@@ -320,14 +330,16 @@ class Builder:
         span = self.locate.element(element)
         ok = True
         if kind not in ("gesture", "secondary"):
-            self.sink.error(codes.BAD_BINDING_TYPE, f"binding type '{kind}' is not known; it is gesture or "
+            self.sink.error(codes.BAD_BINDING_TYPE,
+                            f"binding type '{kind}' is not known; it is gesture or "
                             "secondary", self.locate.attribute(element, "type"))
             ok = False
         mapping_text = element.get("mapping", "1, 0")
         coefficients = []
         tokens = numbers(mapping_text)
         if not tokens:
-            self.sink.error(codes.BAD_MAPPING, "the mapping is empty: it lists polynomial coefficients, "
+            self.sink.error(codes.BAD_MAPPING,
+                            "the mapping is empty: it lists polynomial coefficients, "
                             "highest power first", self.locate.attribute(element, "mapping"),
                             hint='"5, 4" is 5x + 4; "1, 0" passes the value through')
             ok = False
@@ -343,7 +355,8 @@ class Builder:
             coefficients.append(value)
         key = (motion_name, slot)
         if key in bound:
-            self.sink.error(codes.DUPLICATE_BINDING, f"'{motion_name}' slot '{slot}' is already bound",
+            self.sink.error(codes.DUPLICATE_BINDING,
+                            f"'{motion_name}' slot '{slot}' is already bound",
                             span, hint=f"the other binding is at line {bound[key].line}; "
                             "a slot takes one binding")
             ok = False
@@ -359,13 +372,15 @@ class Builder:
                        slot: str) -> bool:
         motion = decl.motion(motion_name)
         if motion is None:
-            self.sink.error(codes.UNKNOWN_MOTION, f"the motion library has no motion '{motion_name}'",
+            self.sink.error(codes.UNKNOWN_MOTION,
+                            f"the motion library has no motion '{motion_name}'",
                             self.locate.attribute(element, "name"),
                             checks.did_you_mean(motion_name, [m.name for m in decl.motions
                                                               if m.kind == kind], "motions"))
             return False
         if motion.kind != kind:
-            self.sink.error(codes.NOT_A_GESTURE, f"'{motion_name}' is a {motion.kind} motion but the binding "
+            self.sink.error(codes.NOT_A_GESTURE,
+                            f"'{motion_name}' is a {motion.kind} motion but the binding "
                             f"has type '{kind}'", self.locate.attribute(element, "type"),
                             hint=f'write type="{motion.kind}"')
             return False
@@ -419,15 +434,16 @@ class Builder:
                                self.locate.attribute(seen_tasks[name], "name"))
                 continue
             seen_tasks[name] = t
-            start_on = self.name_list(t, "startOn", list(perception_names), codes.UNKNOWN_PERCEPTION,
-                                      "perception")
+            start_on = self.name_list(t, "startOn", list(perception_names),
+                                      codes.UNKNOWN_PERCEPTION, "perception")
             started_on.update(start_on)
             actions = self.actions(t, names, ids)
             tasks.append(Task(name, self.priority(t), actions, self.locate.element(t),
                               start_on))
         for p in perceptions:
             if p.name not in started_on:
-                self.sink.note(codes.UNUSED_PERCEPTION, f"no task starts on the perception '{p.name}'", p.span,
+                self.sink.note(codes.UNUSED_PERCEPTION,
+                               f"no task starts on the perception '{p.name}'", p.span,
                                hint=f'add startOn="{p.name}" to the <Task> that answers it')
         return tuple(perceptions), tuple(tasks), start
 
@@ -531,7 +547,8 @@ class Builder:
                 self.sink.error(codes.BAD_ALIGN, f"align is for gestures; this action is a "
                                 f"{call.verb}", align_span)
             elif motion is not None and motion.phase_index(align) is None:
-                self.sink.error(codes.BAD_ALIGN, f"'{motion.name}' has no phase '{align}'", align_span,
+                self.sink.error(codes.BAD_ALIGN,
+                                f"'{motion.name}' has no phase '{align}'", align_span,
                                 checks.did_you_mean(align, [p.name for p in motion.phases],
                                                     "phases"))
         return new_action(text.strip(), call, span, action_id, start, align)
@@ -553,7 +570,8 @@ class Builder:
     def check_sync(self, ref: Any, task: str, ids: dict[str, tuple[Any, str]],
                    earlier: dict[str, Action], own_id: str | None) -> Any:
         if ref.action_id not in ids:
-            self.sink.error(codes.UNKNOWN_ACTION_ID, f"no action has the id '{ref.action_id}'", ref.span,
+            self.sink.error(codes.UNKNOWN_ACTION_ID,
+                            f"no action has the id '{ref.action_id}'", ref.span,
                             checks.did_you_mean(ref.action_id, list(earlier), "earlier ids "
                                                 "in this task"))
             return None
@@ -565,19 +583,22 @@ class Builder:
         target = earlier.get(ref.action_id)
         if target is None:
             what = "itself" if ref.action_id == own_id else "a later action"
-            self.sink.error(codes.BAD_SYNC_REFERENCE, f"start refers to {what} ('{ref.action_id}'); it must "
+            self.sink.error(codes.BAD_SYNC_REFERENCE,
+                            f"start refers to {what} ('{ref.action_id}'); it must "
                             "refer to an earlier action of the task", ref.span)
             return None
         if ref.point == "word":
             call = target.call
             if call is not None and call.verb != "speak":
-                self.sink.error(codes.BAD_SYNC_REFERENCE, f"'{ref.action_id}' is a {call.verb}, not a speak: "
+                self.sink.error(codes.BAD_SYNC_REFERENCE,
+                                f"'{ref.action_id}' is a {call.verb}, not a speak: "
                                 "it has no words", ref.span, hint="use start or end")
                 return None
             if call is not None and call.args and isinstance(call.args[0].value, str):
                 count = checks.word_count(call.args[0].value)
                 if ref.word is not None and ref.word > count:
-                    self.sink.error(codes.BAD_SYNC_REFERENCE, f"'{ref.action_id}' speaks {count} word"
+                    self.sink.error(codes.BAD_SYNC_REFERENCE,
+                                    f"'{ref.action_id}' speaks {count} word"
                                     f"{'s' * (count != 1)}; there is no word {ref.word}",
                                     ref.span)
                     return None

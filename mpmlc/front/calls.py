@@ -126,7 +126,8 @@ class _Parser:
         bad = [k for k in (start, j) if text[k] not in "\"'"]
         if bad:
             what = " and ".join(describe(text[k]) for k in bad)
-            self.sink.warning(codes.TYPOGRAPHIC_QUOTES, f"typographic quote {what} around a string; read as "
+            self.sink.warning(codes.TYPOGRAPHIC_QUOTES,
+                              f"typographic quote {what} around a string; read as "
                               f"{ascii_q}...{ascii_q}",
                               self.span_of(bad[0], end if bad[0] == start else bad[0] + 1),
                               hint=f"write {ascii_q} (mpmlc validate --fix-typography "
@@ -139,7 +140,8 @@ class _Parser:
         self.skip()
         text = self.text
         if self.at_end():
-            raise CallError(codes.CALL_SYNTAX, "expected a value (a string, number, true or false), "
+            raise CallError(codes.CALL_SYNTAX,
+                            "expected a value (a string, number, true or false), "
                             "found the end of the text", self.i, self.i + 1, _EXAMPLE)
         c = text[self.i]
         if c in "\"'" + DOUBLE_QUOTES + SINGLE_QUOTES:
@@ -148,7 +150,8 @@ class _Parser:
         if m:
             after = _IDENT.match(text, m.end())
             if after:
-                raise CallError(codes.CALL_SYNTAX, f"'{m.group(0)}{after.group(0)}' is not a number",
+                raise CallError(codes.CALL_SYNTAX,
+                                f"'{m.group(0)}{after.group(0)}' is not a number",
                                 m.start(), after.end())
             number = float(m.group(0))
             if not math.isfinite(number):
@@ -196,7 +199,8 @@ class _Parser:
                         name = m.group(0)
                         self.i = after + 1
                 if name is None and seen_keyword:
-                    raise CallError(codes.CALL_SYNTAX, "a positional argument after a keyword argument",
+                    raise CallError(codes.CALL_SYNTAX,
+                                    "a positional argument after a keyword argument",
                                     self.i, self.i + 1, "put positional arguments first")
                 seen_keyword = seen_keyword or name is not None
                 value, a_start, a_end = self.value()
@@ -204,7 +208,8 @@ class _Parser:
                 args.append(Argument(value, self.span_of(start, a_end), name))
                 self.skip()
                 if self.at_end():
-                    raise CallError(codes.CALL_SYNTAX, "expected ',' or ')', found the end of the text",
+                    raise CallError(codes.CALL_SYNTAX,
+                                    "expected ',' or ')', found the end of the text",
                                     self.i, self.i + 1, "close the call with ')'")
                 c = self.text[self.i]
                 self.i += 1
@@ -216,7 +221,8 @@ class _Parser:
         end = self.i
         self.skip()
         if not self.at_end():
-            raise CallError(codes.CALL_SYNTAX, "unexpected text after the call (an Action holds one "
+            raise CallError(codes.CALL_SYNTAX,
+                            "unexpected text after the call (an Action holds one "
                             "call)", self.i, len(self.text.rstrip()),
                             "put each call in its own Action")
         return Call(receiver, verb, tuple(args), self.span_of(r_start, end),
@@ -371,19 +377,22 @@ def parse_sync(value: str, span_of: SpanOf, sink: Sink) -> SyncRef | None:
         else:
             rest = value[colon + 1:].lstrip()
             at = len(value) - len(value[colon + 1:]) + (len(value[colon + 1:]) - len(rest))
-            sink.error(codes.BAD_SYNC_REFERENCE, f"'{value}' is not a sync reference: after ':' comes start, "
+            sink.error(codes.BAD_SYNC_REFERENCE,
+                       f"'{value}' is not a sync reference: after ':' comes start, "
                        "end or wN, then an optional offset", span_of(at, max(len(value), at + 1)),
                        hint)
         return None
     point = "word" if m.group(3) else m.group(2)
     digits = (m.group(3) or "").lstrip("0")
     if len(digits) > 6:  # no speak has a million words (and int() refuses 4300+ digits)
-        sink.error(codes.BAD_SYNC_REFERENCE, f"word {digits[:12]}{'...' * (len(digits) > 12)} is beyond any "
+        sink.error(codes.BAD_SYNC_REFERENCE,
+                   f"word {digits[:12]}{'...' * (len(digits) > 12)} is beyond any "
                    "speak", span_of(m.start(2), m.end(2)), hint)
         return None
     word = int(m.group(3)) if m.group(3) else None
     if word == 0:
-        sink.error(codes.BAD_SYNC_REFERENCE, "words are counted from 1", span_of(m.start(2), m.end(2)), hint)
+        sink.error(codes.BAD_SYNC_REFERENCE,
+                   "words are counted from 1", span_of(m.start(2), m.end(2)), hint)
         return None
     offset = float(m.group(5)) * (-1 if m.group(4) == "-" else 1) if m.group(5) else 0.0
     return SyncRef(m.group(1), point, word, offset, span_of(m.start(1), m.end(1)))

@@ -26,7 +26,7 @@ MAX_SECONDS = 86400.0  # one day: the most --max-duration allows, so no longer c
 _KIND_WORDS = {"string": "a string", "number": "a number", "value": "a number or true/false"}
 
 
-def did_you_mean(name: str, candidates: Iterable[str], what: str) -> str | None:
+def did_you_mean(name: str, candidates: Iterable[str], what: str) -> str:
     """A hint naming the closest candidate and listing a few.
 
     >>> did_you_mean("yuko", ["yuki", "ken"], "entities")
@@ -74,9 +74,9 @@ def bind(call: Call, verb: str, params: tuple[tuple[str, str, bool], ...],
     positional = call.positional()
     if len(positional) > len(params):
         extra = positional[len(params)]
-        names = ", ".join(p[0] for p in params)
+        listed = ", ".join(p[0] for p in params)
         sink.error(codes.ARITY, f"{verb} takes at most {len(params)} argument"
-                   f"{'s' * (len(params) != 1)} ({names}); this is one too many",
+                   f"{'s' * (len(params) != 1)} ({listed}); this is one too many",
                    extra.span)
         ok = False
     for param, argument in zip(params, positional):
@@ -93,13 +93,15 @@ def bind(call: Call, verb: str, params: tuple[tuple[str, str, bool], ...],
         else:
             bound[name] = argument
     for name, kind, required in params:
-        argument = bound.get(name)
-        if argument is None:
+        found = bound.get(name)
+        if found is None:
             if required:
                 sink.error(codes.ARITY, f"{verb} needs {_KIND_WORDS[kind]} '{name}'",
                            call.span, hint=f"for example {_example(verb)}")
                 ok = False
-        elif not _type_ok(argument.value, kind):
+            continue
+        argument = found
+        if not _type_ok(argument.value, kind):
             sink.error(codes.ARGUMENT_TYPE, f"'{name}' of {verb} must be {_KIND_WORDS[kind]}, not "
                        f"{_describe(argument.value)}", argument.span)
             ok = False
@@ -133,7 +135,8 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
                    hint=f"for example {_example('gesture')}")
         return None
     if not isinstance(first.value, str):
-        sink.error(codes.ARGUMENT_TYPE, f"the motion name must be a string, not {_describe(first.value)}",
+        sink.error(codes.ARGUMENT_TYPE,
+                   f"the motion name must be a string, not {_describe(first.value)}",
                    first.span)
         return None
     adverb_args = [a for a in positional if a is not first]
@@ -167,7 +170,8 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
     given = {adverb.name: argument for adverb, argument in zip(motion.adverbs, adverb_args)}
     for name, argument in named.items():
         if motion.adverb(name) is None:
-            sink.error(codes.UNKNOWN_ADVERB, f"'{motion.name}' has no adverb '{name}'", argument.span,
+            sink.error(codes.UNKNOWN_ADVERB,
+                       f"'{motion.name}' has no adverb '{name}'", argument.span,
                        did_you_mean(name, [a.name for a in motion.adverbs], "adverbs"))
         elif name in given:
             sink.error(codes.ARITY, f"the adverb '{name}' is given twice", argument.span)
@@ -178,7 +182,8 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
         value = float(argument.value)
         if adverb is not None and not adverb.min <= value <= adverb.max:
             clamped = min(max(value, adverb.min), adverb.max)
-            sink.warning(codes.ADVERB_RANGE, f"{name}={value:g} is outside {adverb.min:g}..{adverb.max:g}"
+            sink.warning(codes.ADVERB_RANGE,
+                         f"{name}={value:g} is outside {adverb.min:g}..{adverb.max:g}"
                          f" for '{motion.name}'; clamped to {clamped:g}", argument.span)
     return motion
 
@@ -195,7 +200,8 @@ def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None
         return check_gesture(call, entity, libraries.get(entity.name), sink)
     params = SIGNATURES.get(call.verb)
     if params is None:
-        sink.warning(codes.UNKNOWN_VERB, f"unknown verb '{call.verb}'; this action is skipped when baking",
+        sink.warning(codes.UNKNOWN_VERB,
+                     f"unknown verb '{call.verb}'; this action is skipped when baking",
                      call.verb_span, did_you_mean(call.verb, VERBS, "verbs"))
         return None
     bound = bind(call, call.verb, params, sink)
@@ -206,7 +212,8 @@ def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None
     elif call.verb == "signal":
         name = str(bound["perception"].value)
         if name not in names.perceptions:
-            sink.error(codes.UNKNOWN_PERCEPTION, f"unknown perception '{name}'", bound["perception"].span,
+            sink.error(codes.UNKNOWN_PERCEPTION,
+                       f"unknown perception '{name}'", bound["perception"].span,
                        did_you_mean(name, names.perceptions, "perceptions")
                        + "; declare it with <Perception name=\"...\"/> in <Body>")
     return None
@@ -216,7 +223,8 @@ def _check_state(call: Call, entity: Entity, bound: dict[str, Argument], sink: S
     name_arg = bound["name"]
     parameter = entity.state_parameter(str(name_arg.value))
     if parameter is None:
-        sink.error(codes.UNKNOWN_STATE_PARAMETER, f"'{entity.name}' has no state parameter '{name_arg.value}'",
+        sink.error(codes.UNKNOWN_STATE_PARAMETER,
+                   f"'{entity.name}' has no state parameter '{name_arg.value}'",
                    name_arg.span, did_you_mean(str(name_arg.value),
                                                [p.name for p in entity.state_parameters],
                                                "state parameters"))
@@ -224,13 +232,15 @@ def _check_state(call: Call, entity: Entity, bound: dict[str, Argument], sink: S
     value_arg = bound["value"]
     value = value_arg.value
     if parameter.type != "bool" and isinstance(value, bool):
-        sink.error(codes.ARGUMENT_TYPE, f"'{parameter.name}' is a {parameter.type} parameter; give a "
+        sink.error(codes.ARGUMENT_TYPE,
+                   f"'{parameter.name}' is a {parameter.type} parameter; give a "
                    "number, not true/false", value_arg.span)
         return
     number = float(value)
     if not parameter.min <= number <= parameter.max:
         clamped = min(max(number, parameter.min), parameter.max)
-        sink.warning(codes.STATE_VALUE_RANGE, f"{number:g} is outside {parameter.min:g}..{parameter.max:g} "
+        sink.warning(codes.STATE_VALUE_RANGE,
+                     f"{number:g} is outside {parameter.min:g}..{parameter.max:g} "
                      f"for '{parameter.name}'; clamped to {clamped:g}", value_arg.span)
 
 

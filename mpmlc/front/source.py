@@ -48,7 +48,7 @@ class Tag:
     Its attributes are scanned only when asked for (most tags are never asked).
     """
 
-    __slots__ = ("name", "start", "end", "empty", "_text", "_base", "_attributes")
+    __slots__ = ("_attributes", "_base", "_text", "empty", "end", "name", "start")
 
     def __init__(self, name: str, start: int, end: int, empty: bool, text: str,
                  base: int) -> None:
@@ -146,7 +146,7 @@ class TextMap:
         return self.offsets[-1] + 1 if self.offsets else self.base
 
     @staticmethod
-    def content(text: str, start: int) -> "TextMap":
+    def content(text: str, start: int) -> TextMap:
         """Decode the character content that begins at raw offset `start`.
 
         >>> m = TextMap.content("<a>x &amp; y</a>", 3)

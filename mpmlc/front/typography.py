@@ -153,11 +153,11 @@ def markup_spots(text: str) -> list[Spot]:
             else:
                 i = close.end()
         elif text.startswith("<![CDATA[", i):
-            close = text.find("]]>", i)
-            i = n if close < 0 else close + 3
+            end = text.find("]]>", i)
+            i = n if end < 0 else end + 3
         elif text.startswith("<?", i):
-            close = text.find("?>", i)
-            i = n if close < 0 else close + 2
+            end = text.find("?>", i)
+            i = n if end < 0 else end + 2
         elif (opener := _OPENER.match(text, i)) is not None:
             i = _comment_spots(text, opener, spots)
         elif text.startswith("</", i) or text.startswith("<!", i):

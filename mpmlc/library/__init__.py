@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 __all__ = ["load_library", "read_library_decl"]
 
 
-def load_library(path: Path, sink: Sink) -> "Library | None":
+def load_library(path: Path, sink: Sink) -> Library | None:
     """Read a library, its skeleton and all footage (see mpmlc/library/load.py)."""
     from mpmlc.library.load import load_library as _load
 

@@ -195,7 +195,8 @@ def read_bvh(path: Path, sink: Sink, span: Span, label: str | None = None) -> Bv
     try:
         text = read_regular_file(path, MAX_BYTES).decode("utf-8", errors="replace")
     except OSError as exc:
-        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: cannot read the footage ({exc.strerror or exc})", span,
+        sink.error(codes.FOOTAGE_UNREADABLE,
+                   f"{label}: cannot read the footage ({exc.strerror or exc})", span,
                    hint="check the footage path, relative to the library file")
         return None
     lines = text.splitlines()
@@ -230,7 +231,8 @@ def _parse(path: Path, lines: list[str], sink: Sink, span: Span, label: str) -> 
     counts = np.fromiter((len(t.split()) for _, t in data), dtype=np.int64, count=len(data))
     wrong = np.flatnonzero(counts != channels)
     if wrong.size and wrong[0] == len(data) - 1 and counts[-1] < channels:
-        sink.warning(codes.FOOTAGE_UNREADABLE, f"{label} line {data[-1][0]}: the last motion line has "
+        sink.warning(codes.FOOTAGE_UNREADABLE,
+                     f"{label} line {data[-1][0]}: the last motion line has "
                      f"{counts[-1]} of {channels} values (cut short); it is dropped", span)
         data, wrong = data[:-1], wrong[:-1]
     if wrong.size:
@@ -241,7 +243,8 @@ def _parse(path: Path, lines: list[str], sink: Sink, span: Span, label: str) -> 
     if not data:
         raise _BvhError(n2, "no motion lines (no frames)")
     if declared != len(data):
-        sink.warning(codes.FOOTAGE_UNREADABLE, f"{label}: declares Frames: {declared} but has {len(data)} "
+        sink.warning(codes.FOOTAGE_UNREADABLE,
+                     f"{label}: declares Frames: {declared} but has {len(data)} "
                      f"motion lines; the {len(data)} frames present are used", span,
                      hint=f"set 'Frames: {len(data)}' in the file")
     try:

@@ -53,7 +53,8 @@ def check_finite(values: np.ndarray, what: str, sink: Sink, span: Span, label: s
     if not bad.any():
         return True
     first = np.argwhere(bad)[0].tolist()
-    sink.error(codes.BAD_VALUES, f"{label}: {what} has {int(bad.sum())} NaN or infinite value(s), the "
+    sink.error(codes.BAD_VALUES,
+               f"{label}: {what} has {int(bad.sum())} NaN or infinite value(s), the "
                f"first at index {first}", span,
                hint="re-export the footage; every key must be a finite number")
     return False
@@ -66,7 +67,8 @@ def check_unit(q: np.ndarray, what: str, sink: Sink, span: Span, label: str) -> 
     if not off.any():
         return True
     i = int(np.argmax(np.abs(norms - 1.0)))
-    sink.error(codes.BAD_VALUES, f"{label}: {what} has {int(off.sum())} rotation key(s) that are not "
+    sink.error(codes.BAD_VALUES,
+               f"{label}: {what} has {int(off.sum())} rotation key(s) that are not "
                f"unit quaternions (key {i} has length {norms.flat[i]:.6g})", span,
                hint="normalise the rotation keys when exporting")
     return False

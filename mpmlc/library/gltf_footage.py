@@ -39,8 +39,9 @@ MAX_GRID = 2_000_000  # keys on one animation's grid: far above real footage
 _GLB_MAGIC = b"glTF"
 _JSON_CHUNK = 0x4E4F534A
 _BIN_CHUNK = 0x004E4942
-_COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16,
-               5125: np.uint32, 5126: np.float32}
+_COMPONENTS: dict[int, type[np.integer[Any]] | type[np.float32]] = {
+    5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16,
+    5125: np.uint32, 5126: np.float32}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 
 
@@ -111,10 +112,12 @@ def open_gltf(path: Path, sink: Sink, span: Span, label: str | None = None) -> G
     try:
         return _open(path)
     except GltfError as exc:
-        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: {exc}", span, hint="re-export the glTF; the Khronos "
+        sink.error(codes.FOOTAGE_UNREADABLE,
+                   f"{label}: {exc}", span, hint="re-export the glTF; the Khronos "
                    "glTF-Validator shows what is wrong with it")
     except OSError as exc:
-        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: cannot read the footage ({exc.strerror or exc})", span,
+        sink.error(codes.FOOTAGE_UNREADABLE,
+                   f"{label}: cannot read the footage ({exc.strerror or exc})", span,
                    hint="check the footage path, relative to the library file")
     return None
 
@@ -187,7 +190,7 @@ def read_accessor(gf: GltfFile, index: Any, what: str) -> np.ndarray:
         out = out.copy()
         _apply_sparse(gf, acc, index, out, dtype, width, what)
     if acc.normalized and dtype is not np.float32:
-        info = np.iinfo(dtype)
+        info = np.iinfo(dtype)  # type: ignore[type-var]  # an integer type here
         out = np.maximum(out / info.max, -1.0)
     return out
 
@@ -229,8 +232,10 @@ def _view_values(gf: GltfFile, acc: Any, index: int, dtype: Any, width: int, cou
     raw = np.frombuffer(data, dtype=np.uint8, count=needed - offset, offset=offset)
     rows = np.lib.stride_tricks.as_strided(raw, shape=(count, element), strides=(stride, 1))
     values = np.ascontiguousarray(rows).view(np.dtype(dtype).newbyteorder("<"))
-    with np.errstate(invalid="ignore"):  # a signalling NaN warns on the cast; callers
-        return values.reshape(count, width).astype(np.float64)  # check finiteness (LP041)
+    # a signalling NaN warns on the cast; callers check finiteness (LP041)
+    with np.errstate(invalid="ignore"):
+        result: np.ndarray = values.reshape(count, width).astype(np.float64)
+        return result
 
 
 def _apply_sparse(gf: GltfFile, acc: Any, index: int, out: np.ndarray, dtype: Any, width: int,

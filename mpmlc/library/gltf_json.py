@@ -22,7 +22,7 @@ class _Unsure(Exception):
     """The value is not exactly of its field's type: leave it to pygltflib."""
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _fields(cls: type) -> dict[str, Any]:
     hints = typing.get_type_hints(cls)
     return {f.name: hints[f.name] for f in dataclasses.fields(cls) if f.init}

@@ -53,7 +53,8 @@ def resolve(library: Path, relative: str) -> Path | None:
 
 
 def _refused(what: str, value: str, library: Path, span: Span, sink: Sink) -> None:
-    sink.error(codes.FOOTAGE_UNREADABLE, f"{what} '{value[:200]}' leaves the library's folder (refused)", span,
+    sink.error(codes.FOOTAGE_UNREADABLE,
+               f"{what} '{value[:200]}' leaves the library's folder (refused)", span,
                hint=f"footage and skeleton paths are relative to the library file and stay "
                     f"in its folder ({library.parent})")
 
@@ -86,7 +87,8 @@ def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
             key = file.resolve() if file.exists() else file
             label = sample.footage
             if not file.is_file():
-                sink.error(codes.FOOTAGE_UNREADABLE, f"sample '{sample.name}': footage '{sample.footage}' "
+                sink.error(codes.FOOTAGE_UNREADABLE,
+                           f"sample '{sample.name}': footage '{sample.footage}' "
                            + ("is not a regular file (a folder, pipe or device)"
                               if file.exists() else "does not exist"),
                            sample.span, hint="the footage path is relative to the library "
@@ -123,15 +125,16 @@ def fit(footage: Footage, skeleton: Skeleton, sample: SampleDecl,
     index = {n: j for j, n in enumerate(skeleton.names)}
     unknown = sorted(set(footage.names) - set(index))
     if unknown:
-        sink.error(codes.SKELETON_MISMATCH, f"sample '{sample.name}': footage {footage.label} animates "
+        sink.error(codes.SKELETON_MISMATCH,
+                   f"sample '{sample.name}': footage {footage.label} animates "
                    f"{len(unknown)} joint(s) the skeleton does not have: "
                    f"{', '.join(unknown[:8])}{' ...' if len(unknown) > 8 else ''}",
                    sample.span, hint="rename the joints in the footage, or use footage of "
                    "this skeleton")
         return None
     frames = footage.times.shape[0]
-    rotations = np.broadcast_to(skeleton.rest_rotations, (frames,) + skeleton.rest_rotations
-                                .shape).copy()
+    rest = skeleton.rest_rotations
+    rotations = np.broadcast_to(rest, (frames, *rest.shape)).copy()
     if footage.names:
         columns = np.array([index[n] for n in footage.names])
         rotations[:, columns] = footage.rotations
@@ -147,7 +150,8 @@ def fit(footage: Footage, skeleton: Skeleton, sample: SampleDecl,
     return SampleTrack(times, rotations, translations)
 
 
-STRUCTURAL = (codes.LIBRARY_SCHEMA, codes.FOOTAGE_UNREADABLE, codes.SKELETON_MISMATCH, codes.BOUNDARY_COUNT, codes.BOUNDARY_ORDER, codes.BAD_POSITION, codes.BAD_VALUES)
+STRUCTURAL = (codes.LIBRARY_SCHEMA, codes.FOOTAGE_UNREADABLE, codes.SKELETON_MISMATCH,
+              codes.BOUNDARY_COUNT, codes.BOUNDARY_ORDER, codes.BAD_POSITION, codes.BAD_VALUES)
 
 
 def load_library(path: Path, sink: Sink) -> Library | None:

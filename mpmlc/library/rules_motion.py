@@ -82,7 +82,8 @@ def check_hold_still(lib: LoadedLibrary, sink: Sink) -> None:
                 s, e = sample.boundaries[m], sample.boundaries[m + 1]
                 problem = _compare(track, names, s, e)
                 if problem:
-                    sink.error(codes.HOLD_NOT_STILL, f"motion '{motion.name}', sample '{sample.name}': hold "
+                    sink.error(codes.HOLD_NOT_STILL,
+                               f"motion '{motion.name}', sample '{sample.name}': hold "
                                f"phase '{motion.phases[m].name}' ({s:g} .. {e:g} s) cannot be "
                                f"skipped C1-safely: {problem}", sample.span,
                                hint="make the footage still over the hold (same pose at both "
@@ -108,7 +109,8 @@ def check_joint_sets(lib: LoadedLibrary, sink: Sink) -> None:
                 if missing:
                     parts.append(f"does not animate {', '.join(missing[:6])}"
                                  f"{' ...' * (len(missing) > 6)}")
-                sink.error(codes.JOINT_SETS_DIFFER, f"motion '{motion.name}', sample '{sample.name}' "
+                sink.error(codes.JOINT_SETS_DIFFER,
+                           f"motion '{motion.name}', sample '{sample.name}' "
                            f"{' and '.join(parts)}, unlike sample '{first[0].name}' (samples "
                            "of one motion must be structurally similar)", sample.span,
                            hint="key the same joints in every sample of the motion")
@@ -135,7 +137,8 @@ def check_rest_ends(lib: LoadedLibrary, sink: Sink) -> None:
                                               ("ends", motion.phases[-1]))):
                 j = int(np.argmax(angle[k]))
                 if angle[k, j] > REST_ANGLE:
-                    sink.warning(codes.NOT_FROM_REST, f"motion '{motion.name}', sample '{sample.name}': "
+                    sink.warning(codes.NOT_FROM_REST,
+                                 f"motion '{motion.name}', sample '{sample.name}': "
                                  f"phase '{phase.name}' {end} at {t[k]:g} s "
                                  f"{math.degrees(angle[k, j]):.1f} deg from the rest pose at "
                                  f"joint '{skeleton.names[j]}' (tolerance "
@@ -159,7 +162,8 @@ def check_loop_seam(lib: LoadedLibrary, sink: Sink) -> None:
             s, e = sample.boundaries[0], sample.boundaries[-1]
             problem = _compare(track, names, e, s, "backward", "forward")
             if problem:
-                sink.error(codes.LOOP_SEAM, f"motion '{motion.name}', sample '{sample.name}': the loop "
+                sink.error(codes.LOOP_SEAM,
+                           f"motion '{motion.name}', sample '{sample.name}': the loop "
                            f"seam ({e:g} s back to {s:g} s) is not C1: {problem}", sample.span,
                            hint="make the last key equal the first, with the same tangent")
 

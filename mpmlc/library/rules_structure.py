@@ -33,7 +33,8 @@ def check_boundaries(lib: LoadedLibrary, sink: Sink) -> None:
             b = np.asarray(sample.boundaries, dtype=np.float64)
             where = _where(motion.name, sample.name)
             if b.size != n + 1:
-                sink.error(codes.BOUNDARY_COUNT, f"{where}: {b.size} boundaries, but the motion's {n} "
+                sink.error(codes.BOUNDARY_COUNT,
+                           f"{where}: {b.size} boundaries, but the motion's {n} "
                            f"phases need {n + 1}", sample.span,
                            hint="one <Boundary> before each phase and one after the last")
             ordered = True
@@ -41,22 +42,26 @@ def check_boundaries(lib: LoadedLibrary, sink: Sink) -> None:
                 span = sample.boundary_spans[i] if i < len(sample.boundary_spans) \
                     else sample.span
                 if not math.isfinite(b[i]):
-                    sink.error(codes.BOUNDARY_ORDER, f"{where}: boundary {i} is not a finite time", span)
+                    sink.error(codes.BOUNDARY_ORDER,
+                               f"{where}: boundary {i} is not a finite time", span)
                     ordered = False
                 elif i and math.isfinite(b[i - 1]) and b[i] <= b[i - 1]:
-                    sink.error(codes.BOUNDARY_ORDER, f"{where}: boundary {i} ({b[i]:g} s) is not after "
+                    sink.error(codes.BOUNDARY_ORDER,
+                               f"{where}: boundary {i} ({b[i]:g} s) is not after "
                                f"boundary {i - 1} ({b[i - 1]:g} s)", span,
                                hint="boundaries must be strictly increasing")
                     ordered = False
                 elif track is not None and not (track.times[0] - TIME_SLACK <= b[i]
                                                 <= track.times[-1] + TIME_SLACK):
-                    sink.error(codes.BOUNDARY_ORDER, f"{where}: boundary {i} ({b[i]:g} s) is outside the "
+                    sink.error(codes.BOUNDARY_ORDER,
+                               f"{where}: boundary {i} ({b[i]:g} s) is outside the "
                                f"footage ({track.times[0]:g} .. {track.times[-1]:g} s)", span,
                                hint="boundaries are seconds of the footage")
             if ordered and b.size == n + 1:
                 lengths = np.diff(b)
                 for m in np.flatnonzero(lengths < SHORT_PHASE).tolist():
-                    sink.warning(codes.SHORT_PHASE, f"{where}: phase '{motion.phases[m].name}' lasts "
+                    sink.warning(codes.SHORT_PHASE,
+                                 f"{where}: phase '{motion.phases[m].name}' lasts "
                                  f"{lengths[m] * 1000:.1f} ms, less than one frame at 60 fps "
                                  f"({SHORT_PHASE * 1000:.1f} ms)", sample.boundary_spans[m + 1]
                                  if m + 1 < len(sample.boundary_spans) else sample.span,
@@ -67,7 +72,8 @@ def check_phase_count(lib: LoadedLibrary, sink: Sink) -> None:
     """LP013: a gesture needs an entry, an essential part and an exit."""
     for motion in lib.decl.motions:
         if motion.kind == "gesture" and len(motion.phases) < 3:
-            sink.error(codes.TOO_FEW_PHASES, f"gesture '{motion.name}' has {len(motion.phases)} phase(s); "
+            sink.error(codes.TOO_FEW_PHASES,
+                       f"gesture '{motion.name}' has {len(motion.phases)} phase(s); "
                        "a gesture needs at least 3 (entry, essential part, exit)", motion.span,
                        hint="split the footage into prepare / stroke ... / return phases")
 
@@ -100,7 +106,8 @@ def _normalised(motion) -> np.ndarray | None:  # type: ignore[no-untyped-def]
     positions = np.array([s.position for s in motion.samples], dtype=np.float64)
     if np.any(positions < lo) or np.any(positions > hi):
         return None  # LP020 says so; distances outside the box mean nothing
-    return (positions - lo) / (hi - lo)
+    result: np.ndarray | None = (positions - lo) / (hi - lo)
+    return result
 
 
 def check_same_positions(lib: LoadedLibrary, sink: Sink) -> None:
@@ -111,7 +118,8 @@ def check_same_positions(lib: LoadedLibrary, sink: Sink) -> None:
             if len(motion.adverbs) == 0 and len(motion.samples) > 1:
                 first = motion.samples[0]
                 for s in motion.samples[1:]:
-                    sink.error(codes.SAME_POSITION, f"motion '{motion.name}' has no adverbs, so samples "
+                    sink.error(codes.SAME_POSITION,
+                               f"motion '{motion.name}' has no adverbs, so samples "
                                f"'{first.name}' and '{s.name}' sit at the same (empty) "
                                "position", s.span, hint="add an adverb, or keep one sample")
             continue
@@ -121,7 +129,8 @@ def check_same_positions(lib: LoadedLibrary, sink: Sink) -> None:
             a, b = motion.samples[int(i)], motion.samples[int(j)]
             if any(np.nonzero(close[:, int(j)])[0] < i):
                 continue  # reported against an earlier twin
-            sink.error(codes.SAME_POSITION, f"motion '{motion.name}': samples '{a.name}' and '{b.name}' "
+            sink.error(codes.SAME_POSITION,
+                       f"motion '{motion.name}': samples '{a.name}' and '{b.name}' "
                        f"are at the same position ({', '.join(f'{v:g}' for v in b.position)})",
                        b.span, hint="move one of them, or drop it")
 
@@ -168,7 +177,8 @@ def check_vital_entry_exit(lib: LoadedLibrary, sink: Sink) -> None:
         last = len(motion.phases) - 1
         for i, phase in enumerate(motion.phases):
             if phase.vital and i in (0, last):
-                sink.warning(codes.VITAL_ENTRY_EXIT, f"motion '{motion.name}': phase '{phase.name}' is the "
+                sink.warning(codes.VITAL_ENTRY_EXIT,
+                             f"motion '{motion.name}': phase '{phase.name}' is the "
                              f"{'first' if i == 0 else 'last'} phase (the "
                              f"{'entry from' if i == 0 else 'exit to'} rest) and is marked "
                              "vital; entry and exit are skipped between gestures, so the flag "

@@ -77,7 +77,8 @@ def _check_names(names: tuple[str, ...], sink: Sink, span: Span, label: str) -> 
     seen: set[str] = set()
     for n in names:
         if n in seen:
-            sink.error(codes.SKELETON_MISMATCH, f"{label}: two joints are named '{n}' (footage is matched "
+            sink.error(codes.SKELETON_MISMATCH,
+                       f"{label}: two joints are named '{n}' (footage is matched "
                        "by joint name)", span, hint="give every joint a unique name")
             return False
         seen.add(n)
@@ -128,7 +129,8 @@ def _skin(gf: GltfFile, skin_index: int, sink: Sink, span: Span, label: str) -> 
         skin_parent[j] = a
     roots = [j for j in joints if skin_parent[j] is None]
     if len(roots) != 1:
-        sink.error(codes.SKELETON_MISMATCH, f"{label}: the skin's joints form {len(roots)} trees, not one "
+        sink.error(codes.SKELETON_MISMATCH,
+                   f"{label}: the skin's joints form {len(roots)} trees, not one "
                    f"(roots: {', '.join(node_name(gf, r) for r in roots[:6])})", span,
                    hint="parent every joint under one root joint")
         return None
@@ -137,7 +139,7 @@ def _skin(gf: GltfFile, skin_index: int, sink: Sink, span: Span, label: str) -> 
     names = tuple(node_name(gf, n) for n in order)
     if not _check_names(names, sink, span, label):
         return None
-    parents = np.array([position[skin_parent[n]] if skin_parent[n] is not None else -1
+    parents = np.array([-1 if (up := skin_parent[n]) is None else position[up]
                         for n in order], dtype=np.int64)
     trs = [node_local(gf, n) for n in order]
     translations = np.array([t for t, _ in trs])
@@ -177,7 +179,8 @@ def _mesh(gf: GltfFile, skin_index: int, skin: object, remap: np.ndarray,
     if mesh_node is None or not isinstance(mesh_node.mesh, int) or \
             not 0 <= mesh_node.mesh < len(meshes):
         return None
-    parts = {"positions": [], "normals": [], "joints": [], "weights": [], "indices": []}
+    parts: dict[str, list[np.ndarray]] = {
+        "positions": [], "normals": [], "joints": [], "weights": [], "indices": []}
     base = 0
     color = (0.8, 0.6, 0.5, 1.0)
     for k, prim in enumerate(meshes[mesh_node.mesh].primitives or []):

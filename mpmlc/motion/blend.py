@@ -14,7 +14,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mpmlc.motion import quat, timewarp
-from mpmlc.motion._ufunc import clip
 from mpmlc.motion.sampling import sample_rotations, sample_translations
 
 Array = NDArray[np.float64]
@@ -61,8 +60,9 @@ def blend_translations(translations: ArrayLike, weights: ArrayLike) -> Array:
     >>> blend_translations([[[0, 0, 0.0], [1.0, 2.0, 0]]], [[0.75, 0.25]]).tolist()
     [[0.25, 0.5, 0.0]]
     """
-    return np.einsum("qk,qkc->qc", np.asarray(weights, dtype=np.float64),
-                     np.asarray(translations, dtype=np.float64))
+    result: Array = np.einsum("qk,qkc->qc", np.asarray(weights, dtype=np.float64),
+                              np.asarray(translations, dtype=np.float64))
+    return result
 
 
 def evaluate_blend(tracks: Sequence[SampleTrack], boundaries: ArrayLike, weights: ArrayLike,
@@ -113,10 +113,11 @@ def evaluate_blend(tracks: Sequence[SampleTrack], boundaries: ArrayLike, weights
             root_out[sl] = sample_translations(tr.times, tr.translations, times[sl, 0])
             continue
         if stacked is None:
-            rots = np.stack([sample_rotations(tracks[k].times, tracks[k].rotations,
-                                              times[sl, c]) for c, k in enumerate(used)], axis=1)
-            roots = np.stack([sample_translations(tracks[k].times, tracks[k].translations,
-                                                  times[sl, c]) for c, k in enumerate(used)],
+            chosen = [tracks[k] for k in used.tolist()]
+            rots = np.stack([sample_rotations(tr.times, tr.rotations, times[sl, c])
+                             for c, tr in enumerate(chosen)], axis=1)
+            roots = np.stack([sample_translations(tr.times, tr.translations, times[sl, c])
+                              for c, tr in enumerate(chosen)],
                              axis=1)
         else:
             rots, roots = stacked.sample(used, times[sl])
@@ -148,14 +149,14 @@ class _Stacked:
         """Footages ``used (K',)`` at their times ``t (Q, K')``: ``rotations (Q, K', J, 4),
         translations (Q, K', 3)``, bit for bit ``sample_rotations``/``sample_translations``
         of each footage (the same element-wise operations as ``segment_positions``)."""
-        t = clip(t, self.first[used], self.last[used])
+        t = np.clip(t, self.first[used], self.last[used])
         i = np.empty(t.shape, dtype=np.intp)
         for c, k in enumerate(used):  # one searchsorted per footage (K' <= a few)
             i[:, c] = np.searchsorted(self.each_times[k], t[:, c], side="right")
-        i = clip(i - 1, 0, self.top[used]) + self.offset[used]
+        i = np.clip(i - 1, 0, self.top[used]) + self.offset[used]
         t0 = self.times[i]
         span = self.times[i + 1] - t0
-        u = clip(np.where(span > 0.0, (t - t0) / np.where(span > 0.0, span, 1.0), 0.0), 0.0, 1.0)
+        u = np.clip(np.where(span > 0.0, (t - t0) / np.where(span > 0.0, span, 1.0), 0.0), 0.0, 1.0)
         rot = quat.slerp(self.rotations[i], self.rotations[i + 1], u[..., None])
         uu = u[..., None]
         root = (1.0 - uu) * self.translations[i] + uu * self.translations[i + 1]

@@ -10,8 +10,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpmlc.motion._ufunc import clip
-
 Array = NDArray[np.float64]
 
 _SMALL = 1e-12
@@ -38,7 +36,7 @@ def identity(shape: int | tuple[int, ...] = ()) -> Array:
     [[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0]]
     """
     lead = (shape,) if isinstance(shape, int) else tuple(shape)
-    out = np.zeros(lead + (4,), dtype=np.float64)
+    out = np.zeros((*lead, 4), dtype=np.float64)
     out[..., 3] = 1.0
     return out
 
@@ -69,7 +67,8 @@ def inverse(q: ArrayLike) -> Array:
     [-0.0, -0.0, -0.6, 0.8]
     """
     q = _f(q)
-    return q * np.array([-1.0, -1.0, -1.0, 1.0])
+    result: Array = q * np.array([-1.0, -1.0, -1.0, 1.0])
+    return result
 
 
 def normalize(q: ArrayLike) -> Array:
@@ -92,7 +91,8 @@ def dot(a: ArrayLike, b: ArrayLike) -> Array:
     >>> float(dot([0, 0, 0, 1.0], [0, 0, 0, -1.0]))
     -1.0
     """
-    return np.sum(_f(a) * _f(b), axis=-1)
+    result: Array = np.sum(_f(a) * _f(b), axis=-1)
+    return result
 
 
 def align_hemisphere(q: ArrayLike, ref: ArrayLike) -> Array:
@@ -199,7 +199,7 @@ def slerp(a: ArrayLike, b: ArrayLike, t: ArrayLike, shortest: bool = True) -> Ar
         if negative.any():
             sign = np.where(negative, -1.0, 1.0)
             d = np.abs(d)
-    d = clip(d, -1.0, 1.0)
+    d = np.clip(d, -1.0, 1.0)
     sin_theta = np.sqrt(1.0 - d * d)
     near = sin_theta < 1e-6
     theta = np.arccos(d)
@@ -275,7 +275,7 @@ def angular_velocity(q: ArrayLike, dt: float) -> Array:
     """
     q = _f(q)
     n = q.shape[0]
-    out = np.zeros(q.shape[:-1] + (3,), dtype=np.float64)
+    out = np.zeros((*q.shape[:-1], 3), dtype=np.float64)
     if n < 2:
         return out
     if n == 2:
@@ -299,7 +299,7 @@ def angular_velocity(q: ArrayLike, dt: float) -> Array:
 def _axis_angle(axis: str, angle: Array) -> Array:
     idx = "XYZ".index(axis.upper())
     half = 0.5 * angle
-    out = np.zeros(angle.shape + (4,), dtype=np.float64)
+    out = np.zeros((*angle.shape, 4), dtype=np.float64)
     out[..., idx] = np.sin(half)
     out[..., 3] = np.cos(half)
     return out

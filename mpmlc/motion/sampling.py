@@ -10,7 +10,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mpmlc.motion import quat
-from mpmlc.motion._ufunc import clip
 
 Array = NDArray[np.float64]
 
@@ -26,15 +25,15 @@ def segment_positions(times: ArrayLike, t: ArrayLike) -> tuple[NDArray[np.intp],
     ([0, 0, 1, 1, 1], [0.0, 0.5, 0.5, 1.0, 1.0])
     """
     times = np.asarray(times, dtype=np.float64)
-    t = clip(np.asarray(t, dtype=np.float64), times[0], times[-1])
+    tq: Array = np.clip(np.asarray(t, dtype=np.float64), times[0], times[-1])
     f = times.shape[0]
     if f < 2:
-        return np.zeros(t.shape, dtype=np.intp), np.zeros(t.shape, dtype=np.float64)
-    i = clip(np.searchsorted(times, t, side="right") - 1, 0, f - 2)
+        return np.zeros(tq.shape, dtype=np.intp), np.zeros(tq.shape, dtype=np.float64)
+    i = np.clip(np.searchsorted(times, tq, side="right") - 1, 0, f - 2)
     t0 = times[i]
     span = times[i + 1] - t0
-    u = np.where(span > 0.0, (t - t0) / np.where(span > 0.0, span, 1.0), 0.0)
-    return i, clip(u, 0.0, 1.0)
+    u = np.where(span > 0.0, (tq - t0) / np.where(span > 0.0, span, 1.0), 0.0)
+    return i, np.clip(u, 0.0, 1.0)
 
 
 def sample_rotations(times: ArrayLike, rotations: ArrayLike, t: ArrayLike) -> Array:
@@ -65,4 +64,5 @@ def sample_translations(times: ArrayLike, values: ArrayLike, t: ArrayLike) -> Ar
     if values.shape[0] < 2:
         return np.broadcast_to(values[0], u.shape + values.shape[1:]).copy()
     u = u.reshape(u.shape + (1,) * (values.ndim - 1))
-    return (1.0 - u) * values[i] + u * values[i + 1]  # exact at both keys
+    result: Array = (1.0 - u) * values[i] + u * values[i + 1]  # exact at both keys
+    return result

@@ -11,8 +11,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpmlc.motion._ufunc import clip
-
 Array = NDArray[np.float64]
 
 # floor(t_n n) is taken with this slack so that t_n = (m+1)/n computed in floating point
@@ -36,12 +34,13 @@ def phase_of(tn: ArrayLike, n: int) -> NDArray[np.intp]:
     [0, 1, 1, 2, 2]
     """
     x = np.asarray(tn, dtype=np.float64) * n
-    return clip(np.floor(x + _PHASE_EPS), 0, n - 1).astype(np.intp)
+    result: NDArray[np.intp] = np.clip(np.floor(x + _PHASE_EPS), 0, n - 1).astype(np.intp)
+    return result
 
 
 def _phase_fraction(tn: Array, n: int) -> tuple[NDArray[np.intp], Array]:
     m = phase_of(tn, n)
-    f = clip(tn * n - m, 0.0, 1.0)
+    f = np.clip(tn * n - m, 0.0, 1.0)
     return m, f
 
 
@@ -53,16 +52,16 @@ def normalised_from_blended(tb: ArrayLike, blended: ArrayLike) -> Array:
     >>> normalised_from_blended([0.0, 0.5, 1.5, 3.0, 9.0], [[0.0, 1.0, 3.0]] * 5).tolist()
     [0.0, 0.25, 0.625, 1.0, 1.0]
     """
-    blended = np.asarray(blended, dtype=np.float64)
-    tb = np.asarray(tb, dtype=np.float64)
-    n = blended.shape[-1] - 1
-    tb = np.clip(tb, blended[..., 0], blended[..., -1])
-    m = np.clip(np.sum(blended[..., 1:-1] <= tb[..., None], axis=-1), 0, n - 1)
-    s = np.take_along_axis(blended, m[..., None], axis=-1)[..., 0]
-    e = np.take_along_axis(blended, (m + 1)[..., None], axis=-1)[..., 0]
+    profile = np.asarray(blended, dtype=np.float64)
+    n = profile.shape[-1] - 1
+    t = np.clip(np.asarray(tb, dtype=np.float64), profile[..., 0], profile[..., -1])
+    m = np.clip(np.sum(profile[..., 1:-1] <= t[..., None], axis=-1), 0, n - 1)
+    s = np.take_along_axis(profile, m[..., None], axis=-1)[..., 0]
+    e = np.take_along_axis(profile, (m + 1)[..., None], axis=-1)[..., 0]
     span = e - s
-    f = np.where(span > 0.0, (tb - s) / np.where(span > 0.0, span, 1.0), 1.0)
-    return np.clip((m + np.clip(f, 0.0, 1.0)) / n, 0.0, 1.0)
+    f = np.where(span > 0.0, (t - s) / np.where(span > 0.0, span, 1.0), 1.0)
+    result: Array = np.clip((m + np.clip(f, 0.0, 1.0)) / n, 0.0, 1.0)
+    return result
 
 
 def blended_from_normalised(tn: ArrayLike, blended: ArrayLike) -> Array:
@@ -76,7 +75,8 @@ def blended_from_normalised(tn: ArrayLike, blended: ArrayLike) -> Array:
     m, f = _phase_fraction(tn, blended.shape[-1] - 1)
     s = np.take_along_axis(blended, m[..., None], axis=-1)[..., 0]
     e = np.take_along_axis(blended, (m + 1)[..., None], axis=-1)[..., 0]
-    return s + f * (e - s)
+    result: Array = s + f * (e - s)
+    return result
 
 
 def local_times(tn: ArrayLike, boundaries: ArrayLike) -> Array:

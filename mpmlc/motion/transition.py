@@ -25,7 +25,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mpmlc.motion import quat
-from mpmlc.motion._ufunc import clip
 from mpmlc.motion.bezier import (
     bezier_points_at,
     bezier_rotations_at,
@@ -114,7 +113,8 @@ class TransitionPlan:
     duration: ``dur_max`` clamped to [0.1, 2.0] s; fractions (J+1,): ``f_i`` in
     [MIN_FRACTION, 1]; head_fractions / tail_fractions (J+1,): the ``f_i`` used by tr0 /
     tr1, lowered where a fast junction would put its tangent control point more than
-    MAX_TANGENT_ANGLE away (rotations only); end_rotations (J, 4): ``C_E`` in the hemisphere of ``C_S``;
+    MAX_TANGENT_ANGLE away (rotations only); end_rotations (J, 4): ``C_E`` in the
+    hemisphere of ``C_S``;
     head_rotations / tail_rotations (4, J, 4): controls of ``F`` / ``G``;
     head_translation / tail_translation (4, 3): the same for the root;
     bezier_rotations (4, J, 4) / bezier_translation (4, 3): the plain per-DOF Bezier
@@ -277,13 +277,13 @@ def evaluate_transitions(plans: Sequence[TransitionPlan], owner: ArrayLike,
     q_e = np.stack([p.end_rotations for p in plans])[owner]  # (Q, J, 4)
     head_r = np.stack([p.head_rotations for p in plans])  # (P, 4, J, 4)
     tail_r = np.stack([p.tail_rotations for p in plans])
-    u = clip(t, 0.0, duration) / duration  # (Q,)
+    u = np.clip(t, 0.0, duration) / duration  # (Q,)
 
     # rotations, (Q, J)
     uq = u[:, None]
     line = quat.slerp(q_s, q_e, np.broadcast_to(uq, f0.shape))
-    s0 = clip(uq / f0, 0.0, 1.0)
-    s1 = clip((uq - (1.0 - f1)) / f1, 0.0, 1.0)
+    s0 = np.clip(uq / f0, 0.0, 1.0)
+    s1 = np.clip((uq - (1.0 - f1)) / f1, 0.0, 1.0)
     # Signs are kept as built (every control point is in the hemisphere chain of C_S), so
     # each curve is a continuous path of 4-vectors and the blend below never flips: a
     # shortest-path slerp would pop where tr0 and tr1 are more than 90 degrees apart
@@ -301,9 +301,9 @@ def evaluate_transitions(plans: Sequence[TransitionPlan], owner: ArrayLike,
     ht = np.stack([p.head_translation for p in plans])[owner]  # (Q, 4, 3)
     tt = np.stack([p.tail_translation for p in plans])[owner]
     ftq = ft[:, 0]
-    h = bezier_points_at(ht[:, 0], ht[:, 1], ht[:, 2], ht[:, 3], clip(u / ftq, 0.0, 1.0))
+    h = bezier_points_at(ht[:, 0], ht[:, 1], ht[:, 2], ht[:, 3], np.clip(u / ftq, 0.0, 1.0))
     g = bezier_points_at(tt[:, 0], tt[:, 1], tt[:, 2], tt[:, 3],
-                         clip((u - (1.0 - ftq)) / ftq, 0.0, 1.0))
+                         np.clip((u - (1.0 - ftq)) / ftq, 0.0, 1.0))
     r0 = np.where(uq < ft, h, lin)
     r1 = np.where(uq > 1.0 - ft, g, lin)
     root = (1.0 - uq) * r0 + uq * r1

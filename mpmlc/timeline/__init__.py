@@ -22,8 +22,15 @@ from mpmlc.timeline.types import Caption, EntityTrack, StateCurve, Timeline, Tra
 if TYPE_CHECKING:
     from mpmlc.pipeline import TimelineOptions
 
-__all__ = ["build_timeline", "Timeline", "EntityTrack", "StateCurve", "TraceEvent", "Caption",
-           "check_sync_cycles"]
+__all__ = [
+    "Caption",
+    "EntityTrack",
+    "StateCurve",
+    "Timeline",
+    "TraceEvent",
+    "build_timeline",
+    "check_sync_cycles",
+]
 
 
 def check_sync_cycles(document: Document, sink: Sink) -> bool:
@@ -51,7 +58,8 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
                     nxt = deps[node][k]
                     if state[nxt] == 1:
                         a = task.actions[node]
-                        sink.error(codes.SYNC_CYCLE, f"in task '{task.name}', the start references of "
+                        sink.error(codes.SYNC_CYCLE,
+                                   f"in task '{task.name}', the start references of "
                                    "these actions wait on each other: "
                                    + ", ".join(task.actions[s].id or str(s + 1)
                                                for s, _ in stack), a.span)
@@ -70,7 +78,7 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
 
 
 def build_timeline(document: Document, libraries: dict[Path, Library],
-                   options: "TimelineOptions", sink: Sink) -> Timeline | None:
+                   options: TimelineOptions, sink: Sink) -> Timeline | None:
     """Simulate `document` with the outside `options.events`; None on a timeline error."""
     from mpmlc.timeline.scheduler import plan
 
@@ -79,7 +87,8 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
     for name, when in options.events:
         if name not in declared:
             known = ", ".join(sorted(declared)) or "none"
-            sink.error(codes.BAD_EVENT, f"outside event '{name}@{when:g}' names no declared perception",
+            sink.error(codes.BAD_EVENT,
+                       f"outside event '{name}@{when:g}' names no declared perception",
                        hint=f"declared perceptions: {known}")
             bad = True
     if bad or not check_sync_cycles(document, sink):

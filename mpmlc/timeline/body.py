@@ -363,7 +363,7 @@ class Body:
         if req is None and cur.request.ended:
             return  # already in its last phase, going to rest by itself
         tn = float(cur.clock.tn_at(np.array([t]))[0])
-        phase = min(int(math.floor(tn * n + 1e-12)), n - 1)
+        phase = min(math.floor(tn * n + 1e-12), n - 1)
         names = [p.name for p in cur.request.motion.decl.phases]
         self._trace(t, "interrupted", cur.request, phase=names[phase], tn=tn,
                     by=req.label if req else "rest")
@@ -371,7 +371,7 @@ class Body:
         if not plan.delayed:
             self._start_transition(t, req)
             return
-        stop = int(round(plan.start_tn * n))
+        stop = round(plan.start_tn * n)
         jump_now = None
         skip = set(plan.skipped)
         if phase in skip:

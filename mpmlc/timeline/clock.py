@@ -20,8 +20,6 @@ from collections.abc import Callable
 
 import numpy as np
 
-from mpmlc.motion._ufunc import clip
-
 GRID_STEP = 1.0 / 240.0
 _CHUNK = 256  # grid steps whose profiles are computed at once
 
@@ -39,13 +37,14 @@ def interpolate_knots(kt: np.ndarray, kv: np.ndarray, times: np.ndarray) -> np.n
     times = np.asarray(times, dtype=np.float64).reshape(-1)
     if kt.shape[0] == 1:
         return np.full(times.shape, kv[0])
-    i = clip(np.searchsorted(kt, times, side="right") - 1, 0, kt.shape[0] - 2)
+    i = np.clip(np.searchsorted(kt, times, side="right") - 1, 0, kt.shape[0] - 2)
     t0, t1 = kt[i], kt[i + 1]
     dt = t1 - t0
     f = np.where(dt > 0.0, (times - t0) / np.where(dt > 0.0, dt, 1.0), 1.0)
-    out = kv[i] + clip(f, 0.0, 1.0) * (kv[i + 1] - kv[i])
+    out = kv[i] + np.clip(f, 0.0, 1.0) * (kv[i + 1] - kv[i])
     out = np.where(times >= kt[-1], kv[-1], out)
-    return np.where(times < kt[0], kv[0], out)
+    result: np.ndarray = np.where(times < kt[0], kv[0], out)
+    return result
 
 
 class Clock:
@@ -145,7 +144,7 @@ class Clock:
         self._truncate(since)
         n, h = self.n, GRID_STEP
         t, tn, m = self.times[-1], self.tns[-1], self.phases[-1]
-        k = int(math.floor((t - self.anchor) / h + 1e-7))
+        k = math.floor((t - self.anchor) / h + 1e-7)
         cache_k = -1
         cache: np.ndarray | None = None
         while m < stop and t <= limit:

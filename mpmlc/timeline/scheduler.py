@@ -81,7 +81,7 @@ KNOWN_VERBS = ("gesture", "speak", "write", "setStateParameter", "wait", "signal
 class ActionRun:
     index: int
     action: Action
-    run: "TaskRun"
+    run: TaskRun
     status: str = "pending"  # pending | scheduled | running | ended
     start: float | None = None
     end: float | None = None
@@ -133,6 +133,7 @@ class TaskRun:
     resumed: bool = False
     kicking: bool = False
     kick_again: bool = False
+    said_waiting: bool = False  # the "waiting" trace event is given once
     ordinal: int = 0  # the how-manyth activation of this task
     by_id: dict[str, ActionRun] = field(default_factory=dict)  # first action of each id
     open_from: int = 0  # no action before this index is still to end ("ended" is final)
@@ -161,7 +162,7 @@ class TaskRun:
         else:
             self.candidates.add(i)
 
-    def touched(self, a: "ActionRun") -> None:
+    def touched(self, a: ActionRun) -> None:
         """`a`'s status or cut changed: it, and the actions whose start references it,
         are candidates again; an end may let the next action without a start begin."""
         if not self.watch:
@@ -280,7 +281,8 @@ class Scheduler:
         while not self.failed:
             budget -= 1
             if budget < 0:
-                self.sink.error(codes.MAX_DURATION, f"the timeline needs more than {EVENT_BUDGET} events; "
+                self.sink.error(codes.MAX_DURATION,
+                                f"the timeline needs more than {EVENT_BUDGET} events; "
                                 "it does not come to an end")
                 self.failed = True
                 break
@@ -353,7 +355,8 @@ class Scheduler:
         count = self.fired.get(name, 0) + 1
         self.fired[name] = count
         if count > STORM_LIMIT:
-            self.sink.error(codes.PERCEPTION_STORM, f"perception '{name}' fired more than {STORM_LIMIT} "
+            self.sink.error(codes.PERCEPTION_STORM,
+                            f"perception '{name}' fired more than {STORM_LIMIT} "
                             f"times (at {t:.3f} s): a perception storm",
                             hint="tasks that signal each other without end")
             self.failed = True
@@ -402,9 +405,9 @@ class Scheduler:
                     running.remove(r)
                 running.append(c)
                 self.resume_or_start(c, t)
-            elif c.state == "waiting" and not c.started and not getattr(c, "said_waiting", False):
+            elif c.state == "waiting" and not c.started and not c.said_waiting:
                 blocker = next(r for r in conflicts if r.priority >= c.priority)
-                c.said_waiting = True  # type: ignore[attr-defined]
+                c.said_waiting = True
                 self.trace(t, c.entity_label, "waiting", c.task.name, None,
                            behind=blocker.task.name)
 
@@ -654,9 +657,10 @@ class Scheduler:
         a.realigned = True
         body, motion = self._motion(a)
         k = motion.decl.phase_index(a.action.align) if motion is not None else None
-        if body is None or motion is None or not k:
+        entity = self.doc.entity(a.receiver)
+        if body is None or motion is None or entity is None or not k:
             return None
-        spec = adverb_spec(self.doc.entity(a.receiver), motion, self._literals(a, motion))
+        spec = adverb_spec(entity, motion, self._literals(a, motion))
         probe = GestureRequest(motion, spec, None, None, "", "")
 
         def miss(b: float) -> float | None:
@@ -666,7 +670,7 @@ class Scheduler:
             w = shepard_weights(motion.positions, spec.values(np.array([b]), body.state.curves()),
                                 motion.lo, motion.hi)
             prof = (w @ motion.boundaries)[0]
-            return b + d + float(prof[k] - prof[1]) - target
+            return float(b + d + float(prof[k] - prof[1]) - target)
 
         f0 = miss(t)
         if f0 is None or f0 >= 0.0:
@@ -722,12 +726,13 @@ class Scheduler:
 
     def _lead_time(self, a: ActionRun, at: float) -> float:
         body, motion = self._motion(a)
-        if motion is None or a.action.align is None:
+        entity = self.doc.entity(a.receiver)
+        if motion is None or entity is None or a.action.align is None:
             return 0.0
         k = motion.decl.phase_index(a.action.align)
         if k is None:
             return 0.0
-        spec = adverb_spec(self.doc.entity(a.receiver), motion, self._literals(a, motion))
+        spec = adverb_spec(entity, motion, self._literals(a, motion))
         w = shepard_weights(motion.positions, spec.values(np.array([at]), body.state.curves()),
                             motion.lo, motion.hi)
         prof = (w @ motion.boundaries)[0]
@@ -764,7 +769,8 @@ class Scheduler:
             return
         a.status, a.start = "running", t
         if verb not in KNOWN_VERBS:
-            self.sink.warning(codes.SKIPPED_VERB, f"'{verb}' is not a verb mpmlc knows; the action is "
+            self.sink.warning(codes.SKIPPED_VERB,
+                              f"'{verb}' is not a verb mpmlc knows; the action is "
                               "skipped", call.verb_span)
             self.trace(t, who, "skipped", r.task.name, a.label, verb=verb)
             self.end_action(a, t, log=False)

@@ -36,7 +36,7 @@ class RestSegment:
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = np.asarray(times, dtype=np.float64).reshape(-1).shape[0]
-        return (np.broadcast_to(self.rotations, (q,) + self.rotations.shape).copy(),
+        return (np.broadcast_to(self.rotations, (q, *self.rotations.shape)).copy(),
                 np.broadcast_to(self.root, (q, 3)).copy())
 
 

@@ -61,7 +61,7 @@ class SpeechTiming:
     ends: tuple[float, ...]
     duration: float
 
-    def shifted(self, offset: float) -> "SpeechTiming":
+    def shifted(self, offset: float) -> SpeechTiming:
         return SpeechTiming(self.words, tuple(s + offset for s in self.starts),
                             tuple(e + offset for e in self.ends), self.duration)
 

@@ -23,9 +23,13 @@ from mpmlc.library.types import Library
 class Segment(Protocol):
     """A stretch of one body's motion, [start, end) in seconds of the presentation."""
 
-    start: float
-    end: float
-    kind: str  # "rest" | "gesture" | "transition"
+    @property
+    def start(self) -> float: ...
+    @property
+    def end(self) -> float: ...
+    @property
+    def kind(self) -> str:  # "rest" | "gesture" | "transition"
+        ...
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Poses at `times` (Q,) inside [start, end]: ((Q, J, 4), (Q, 3))."""

@@ -21,11 +21,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import bake_synthetic as S
 import numpy as np
 import pytest
-
-import bake_synthetic as S
 from bake_readback import junction_jumps, junction_step_jump, key_velocity_changes, read_bake
+
 from mpmlc.bake import bake_timeline
 from mpmlc.diagnostics import Sink
 from mpmlc.pipeline import BakeOptions

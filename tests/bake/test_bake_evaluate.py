@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import bake_synthetic as S
 import numpy as np
 import pytest
 
-import bake_synthetic as S
 from mpmlc.bake.evaluate import evaluate_primary, evaluate_timeline, evaluate_track, frame_times
 from mpmlc.bake.layers import layer_phase, secondary_motions, slot_values
 from mpmlc.diagnostics import Span

@@ -7,11 +7,11 @@ import os
 from dataclasses import replace
 from pathlib import Path
 
+import bake_synthetic as S
 import numpy as np
 import pytest
-
-import bake_synthetic as S
 from bake_readback import load, read_bake
+
 from mpmlc.bake import bake_timeline
 from mpmlc.bake.evaluate import evaluate_timeline
 from mpmlc.bake.figure import capsule_figure, rest_world

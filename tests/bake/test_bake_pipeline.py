@@ -38,7 +38,7 @@ def test_password_properties_never_reach_an_output(tmp_path: Path) -> None:
         timeline = bake(doc, FrontOptions(), BakeOptions(out, trace=outputs[1],
                                                          captions=outputs[2]), sink)
         assert timeline is not None, sink.diagnostics
-        for path in [out] + outputs[1:]:
+        for path in [out, *outputs[1:]]:
             assert b"hunter2-very-secret" not in path.read_bytes(), path
     assert b"agent_name" in (tmp_path / "out.glb").read_bytes()
     vtt = outputs[2].read_text(encoding="utf-8")

@@ -4,12 +4,11 @@
 from __future__ import annotations
 
 import pytest
+from front.corpus import DOCUMENTS, GOLDEN, run
 
 from mpmlc import __version__
 from mpmlc.diagnostics.render import render_json, render_sarif
 from mpmlc.paths import bundled_resources
-
-from front.corpus import DOCUMENTS, GOLDEN, run
 
 CASES = ["s201_unknown_entity", "s215_typographic_call_quotes", "x104_attribute_quotes"]
 

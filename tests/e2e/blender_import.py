@@ -27,7 +27,7 @@ fps = float(args[1]) if len(args) > 1 else 24.0
 out_path = args[2] if len(args) > 2 else None
 result = {"file": path, "errors": [], "armatures": {}, "actions": {}, "frame_range": None,
           "fps": None, "blender": bpy.app.version_string}
-bpy.context.scene.render.fps = int(round(fps))
+bpy.context.scene.render.fps = round(fps)
 bpy.context.scene.render.fps_base = round(fps) / fps
 for obj in list(bpy.data.objects):
     bpy.data.objects.remove(obj, do_unlink=True)

@@ -1,4 +1,5 @@
-"""End-to-end support (imported by tests/e2e and tests/bake): bakes of every sample presentation, and the real clients.
+"""End-to-end support (imported by tests/e2e and tests/bake): bakes of every sample
+presentation, and the real clients.
 
 The clients are the Khronos glTF validator and three.js (npm, pinned by
 package-lock.json: run `npm ci` here) and Blender (Debian's 3.4). A missing client skips
@@ -106,8 +107,8 @@ _CACHE: dict[str, Bake] = {}
 def variants() -> list[str]:
     """Every sample as .glb, plus: a .gltf, an outside event, key reduction, 24 fps
     without secondary motion, and a synthetic two-body bake with the capsule figure."""
-    return SAMPLE_NAMES + ["showroom.gltf", "interruption+event", "word_beats@tolerance",
-                           "dialogue@24fps", "synthetic"]
+    return [*SAMPLE_NAMES, "showroom.gltf", "interruption+event", "word_beats@tolerance",
+            "dialogue@24fps", "synthetic"]
 
 
 def get_bake(variant: str, folder: Path) -> Bake:
@@ -124,6 +125,7 @@ def get_bake(variant: str, folder: Path) -> Bake:
         bake = bake_sample("dialogue", folder / "dialogue_24.glb", fps=24.0, secondary=False)
     elif variant == "synthetic":
         import bake_synthetic
+
         from mpmlc.bake import bake_timeline
         from mpmlc.diagnostics import Sink
         from mpmlc.pipeline import BakeOptions

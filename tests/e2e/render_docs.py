@@ -42,9 +42,10 @@ def plot(glb: str, trace: list[dict], out: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
+    from pathlib import Path
+
     import matplotlib.pyplot as plt
     import numpy as np
-    from pathlib import Path
 
     sys.path.insert(0, os.path.join(REPO, "tests", "bake"))
     from bake_readback import read_bake
@@ -110,7 +111,8 @@ def blender_main() -> None:
     import numpy
 
     numpy.bool = bool  # Debian's Blender 3.4 glTF importer still uses numpy.bool
-    spec = json.load(open(sys.argv[sys.argv.index("--") + 1], encoding="utf-8"))
+    with open(sys.argv[sys.argv.index("--") + 1], encoding="utf-8") as handle:
+        spec = json.load(handle)
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     sc.render.fps = spec["fps"]
@@ -130,9 +132,9 @@ def blender_main() -> None:
     sc.render.resolution_percentage = 100
     bpy.ops.mesh.primitive_plane_add(size=6, location=(0.7, 0, 0))
     paths = []
-    for i, (label, t) in enumerate(spec["moments"]):
+    for i, (_label, t) in enumerate(spec["moments"]):
         frame = t * spec["fps"]
-        sc.frame_set(int(math.floor(frame)), subframe=frame - math.floor(frame))
+        sc.frame_set(math.floor(frame), subframe=frame - math.floor(frame))
         path = os.path.join(spec["out"], f"interruption_{i}.png")
         sc.render.filepath = path
         bpy.ops.render.render(write_still=True)

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from e2e_support import HERE, blender_client, get_bake, node_client, run_json, variants
+
 from mpmlc.bake.evaluate import evaluate_track
 
 

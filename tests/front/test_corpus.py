@@ -8,10 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from front.corpus import DOCUMENTS, GOLDEN, documents, expectations, run
 from mpmlc.diagnostics.render import SourceCache, plain, render_text
 from mpmlc.paths import bundled_resources
-
-from front.corpus import DOCUMENTS, GOLDEN, documents, expectations, run
 
 pytestmark = pytest.mark.skipif(not (bundled_resources() / "girl" / "library.xml").is_file(),
                                 reason="the bundled girl library is not there yet")

@@ -148,7 +148,8 @@ def test_resolution_rules(tmp_path: Path) -> None:
     (extra / "lib" / "library.xml").write_text("<x/>")
     roots = (doc, extra)
     assert resolve("boy", roots, "model").path == (doc / "Boy" / "boy.glb").resolve()
-    assert resolve("props/box.gltf", roots, "model").path == (extra / "props" / "box.gltf").resolve()
+    box = (extra / "props" / "box.gltf").resolve()
+    assert resolve("props/box.gltf", roots, "model").path == box
     assert resolve("LIB", roots, "motions").path == (extra / "lib" / "library.xml").resolve()
     assert resolve("nothing", roots, "model").path is None
     outside = tmp_path / "secret.glb"
@@ -175,10 +176,10 @@ def test_spans_inside_multiline_actions_and_references(tmp_path: Path) -> None:
 def test_validate_loads_no_numpy(tmp_path: Path) -> None:
     path = tmp_path / "hello.mpml"
     path.write_text(PUBLISHED.format(password=""), encoding="utf-8")
-    code = ("import sys\nfrom mpmlc.cli import main\nsys.argv=['mpmlc','validate',%r]\n"
+    code = (f"import sys\nfrom mpmlc.cli import main\nsys.argv=['mpmlc','validate',{str(path)!r}]\n"
             "try:\n    main()\nexcept SystemExit:\n    pass\n"
             "bad=[m for m in sys.modules if m.split('.')[0] in ('numpy','pygltflib','xmlschema')]\n"
-            "print(bad)\n" % str(path))
+            "print(bad)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
@@ -201,8 +202,7 @@ def test_fast_model_constructors_fill_every_field_in_order() -> None:
     import dataclasses
     import inspect
 
-    from mpmlc.front.model import (Action, Argument, Call, new_action, new_argument,
-                                   new_call)
+    from mpmlc.front.model import Action, Argument, Call, new_action, new_argument, new_call
 
     span = Span("f", 1, 2, 1, 5)
     argument = Argument(1.0, span, "volume")

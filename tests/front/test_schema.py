@@ -7,11 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from front.corpus import documents
 from mpmlc.diagnostics import Sink
 from mpmlc.front import load_document
 from mpmlc.paths import schema_path
-
-from front.corpus import documents
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = sorted((ROOT / "samples").rglob("*.mpml"))

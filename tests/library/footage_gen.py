@@ -74,7 +74,7 @@ def breathe(t: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def frames(duration: float) -> np.ndarray:
-    return np.arange(int(round(duration * FPS)) + 1) / FPS
+    return np.arange(round(duration * FPS) + 1) / FPS
 
 
 def bvh_text(pose: Pose, duration: float, joints=JOINTS, without: frozenset[str] = frozenset(),
@@ -159,7 +159,7 @@ def glb_bytes(pose: Pose | None, duration: float, skin: bool = True,
     CUBICSPLINE); `flip` negates the second half of that joint's keys (a sign flip)."""
     b = _Bin()
     nodes = []
-    for j, (jname, parent, offset, _) in enumerate(JOINTS):
+    for j, (jname, _parent, offset, _) in enumerate(JOINTS):
         node: dict = {"name": jname, "translation": [v / 100 for v in offset]}
         kids = [c for c, row in enumerate(JOINTS) if row[1] == j]
         if kids:
@@ -221,7 +221,7 @@ def glb_bytes(pose: Pose | None, duration: float, skin: bool = True,
 
 def files() -> dict[str, bytes]:
     """Every committed footage file, by name."""
-    tail = JOINTS + (("Tail", 0, (0, -5, -10), (0, -5, -10)),)
+    tail = (*JOINTS, ("Tail", 0, (0, -5, -10), (0, -5, -10)))
     return {
         "skel.bvh": bvh_text(lambda t: {}, 0.0).encode(),
         "wave_small.bvh": bvh_text(wave(0.6), 2.0).encode(),

@@ -6,6 +6,7 @@ Uses pygltflib and numpy only (not mpmlc.motion), so it judges the data, not our
 from __future__ import annotations
 
 import importlib.util
+import itertools
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -52,7 +53,7 @@ class Skeleton:
     def __init__(self, g: pygltflib.GLTF2) -> None:
         self.names = [n.name for n in g.nodes if n.mesh is None]
         self.index = {n: i for i, n in enumerate(self.names)}
-        self.parent: dict[str, str | None] = {n: None for n in self.names}
+        self.parent: dict[str, str | None] = dict.fromkeys(self.names)
         for node in g.nodes:
             for c in node.children or []:
                 self.parent[g.nodes[c].name] = node.name
@@ -159,7 +160,7 @@ def test_joint_names_and_count(girl, skel):
 
 
 def test_size_facing_and_rest_pose(skel):
-    W, P = skel.world()
+    _W, P = skel.world()
     assert abs(P["leftToes"][1]) < 0.05 and P["head"][1] > 1.35
     assert P["leftUpperArm"][0] > 0 > P["rightUpperArm"][0]  # her left on +X: faces +Z
     assert P["leftToes"][2] > P["leftFoot"][2]  # toes point forward (+Z)
@@ -210,7 +211,7 @@ def test_every_sample_has_its_animation_and_valid_boundaries(library, clips):
         assert b[0] == pytest.approx(c.start, abs=1e-6)
         assert b[-1] == pytest.approx(c.end, abs=1e-6)
         assert c.start - 1e-6 <= b[0] and b[-1] <= c.end + 1e-6
-        assert all(b1 - b0 >= 1 / 60 for b0, b1 in zip(b, b[1:])), s.get("name")
+        assert all(b1 - b0 >= 1 / 60 for b0, b1 in itertools.pairwise(b)), s.get("name")
         if m.get("kind") == "gesture":
             assert len(phases) >= 3
             assert not any(p.get("vital") == "true" for p in (phases[0], phases[-1]))
@@ -250,7 +251,7 @@ def test_quaternion_keys_are_unit_and_sign_continuous(clips):
 
 
 def test_gestures_start_and_end_at_rest(library, clips, skel):
-    for m, phases, s, b in samples(library, "gesture"):
+    for _m, _phases, s, b in samples(library, "gesture"):
         c = clips[s.get("animation")]
         for t in (b[0], b[-1]):
             pose = c.at(t)
@@ -278,7 +279,7 @@ def test_fold_arms_hold_is_a_hold(library, clips):
 
 
 def test_secondary_loops_are_c1_at_the_seam(library, clips):
-    for m, phases, s, b in samples(library, "secondary"):
+    for m, _phases, s, _b in samples(library, "secondary"):
         assert m.get("loop") == "true"
         c = clips[s.get("animation")]
         for n, (ts, qs) in c.tracks.items():
@@ -288,7 +289,7 @@ def test_secondary_loops_are_c1_at_the_seam(library, clips):
             assert np.allclose(v_end, v_start, atol=1e-3), n
 
 
-ELBOW_TORSO = dict(half_x=0.125, half_z=0.085, y0=0.88, y1=1.36)
+ELBOW_TORSO = {"half_x": 0.125, "half_z": 0.085, "y0": 0.88, "y1": 1.36}
 
 
 def inside_torso(p: np.ndarray, hips: np.ndarray) -> bool:
@@ -298,10 +299,10 @@ def inside_torso(p: np.ndarray, hips: np.ndarray) -> bool:
 
 
 def test_hands_stay_outside_the_torso(library, clips, skel):
-    for m, phases, s, b in samples(library, "gesture"):
+    for _m, _phases, s, b in samples(library, "gesture"):
         c = clips[s.get("animation")]
         for t in np.linspace(b[0], b[-1], 61):
-            W, P = skel.world(c.at(float(t)))
+            _W, P = skel.world(c.at(float(t)))
             for side in ("left", "right"):
                 pts = [P[f"{side}Hand"], P[f"{side}IndexDistal"], P[f"{side}MiddleDistal"],
                        P[f"{side}ThumbDistal"], P[f"{side}LittleDistal"],

@@ -18,13 +18,13 @@ def run(*args: str) -> tuple[int, str, str]:
 
 
 def test_clean_library_exits_0() -> None:
-    code, out, err = run(str(DATA / "clean.xml"), str(DATA / "clean_gltf.xml"), "--strict")
+    code, _out, err = run(str(DATA / "clean.xml"), str(DATA / "clean_gltf.xml"), "--strict")
     assert code == 0, err
 
 
 def test_errors_exit_1_with_file_line_and_message() -> None:
     path = DATA / "lp010_boundary_count.xml"
-    code, out, err = run(str(path))
+    code, _out, err = run(str(path))
     assert code == 1
     assert f"{path}:13" in err and "LP010" in err and "4 boundaries" in err
 
@@ -65,6 +65,6 @@ def test_bundled_library_is_lint_clean_even_strict() -> None:
     """The library the published examples rely on passes every LP rule (issue 4)."""
     from mpmlc.paths import bundled_resources
 
-    code, out, err = run(str(bundled_resources() / "girl" / "library.xml"), "--strict")
+    code, _out, err = run(str(bundled_resources() / "girl" / "library.xml"), "--strict")
     assert code == 0, err
     assert err == ""

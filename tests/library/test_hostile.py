@@ -52,7 +52,7 @@ def test_good_glb_reads(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("cut", [5, 20, 200, len(WAVE) - 3])
 def test_truncated_glb(tmp_path: Path, cut: int) -> None:
-    codes, sink = footage_of(tmp_path, WAVE[:cut])
+    codes, _sink = footage_of(tmp_path, WAVE[:cut])
     assert codes == ["LP002"]
 
 
@@ -93,7 +93,7 @@ def test_nan_and_inf_in_accessors(tmp_path: Path, value: float) -> None:
     view = doc["bufferViews"][doc["accessors"][1]["bufferView"]]
     data = bytearray(binary)
     struct.pack_into("<f", data, view["byteOffset"] + 8, value)
-    codes, sink = footage_of(tmp_path, build(doc, bytes(data)))
+    codes, _sink = footage_of(tmp_path, build(doc, bytes(data)))
     assert codes == ["LP041"]
 
 

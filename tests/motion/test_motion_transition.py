@@ -195,8 +195,8 @@ class _Gesture:
 
     def tn_at(self, tb: np.ndarray) -> np.ndarray:
         tb = np.asarray(tb, dtype=np.float64).reshape(-1)
-        return timewarp.normalised_from_blended(tb, np.broadcast_to(self.blended,
-                                                                   (tb.shape[0], self.blended.shape[0])))
+        shape = (tb.shape[0], self.blended.shape[0])
+        return timewarp.normalised_from_blended(tb, np.broadcast_to(self.blended, shape))
 
     def tb_at(self, tn: float) -> float:
         return float(timewarp.blended_from_normalised(np.array([tn]), self.blended[None])[0])
@@ -309,7 +309,11 @@ def test_interruptions_are_c1(gestures: tuple[_Gesture, _Gesture, np.ndarray, np
                              - _vel(rp[0], rp[1], rp[2], "right")).max()))
             worst_pos, worst_vel = max(worst_pos, pos), max(worst_vel, vel)
             assert pos < 1e-9, (t_req, tj, pos)
-            assert vel < 1e-3, (t_req, tj, vel, pos, _omega(lr[0], lr[1], lr[2], "left") - _omega(rr[0], rr[1], rr[2], "right"), _vel(lp[0], lp[1], lp[2], "left") - _vel(rp[0], rp[1], rp[2], "right"))
+            assert vel < 1e-3, (t_req, tj, vel, pos,
+                                _omega(lr[0], lr[1], lr[2], "left")
+                                - _omega(rr[0], rr[1], rr[2], "right"),
+                                _vel(lp[0], lp[1], lp[2], "left")
+                                - _vel(rp[0], rp[1], rp[2], "right"))
         # unit quaternions throughout, and the motion is not trivially still
         rot, _ = composed(np.linspace(0.0, t_end + 0.5, 1500), left=False)
         assert np.allclose(np.linalg.norm(rot, axis=-1), 1.0, atol=1e-12)

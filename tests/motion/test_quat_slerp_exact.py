@@ -36,9 +36,9 @@ def test_slerp_is_bit_identical_to_the_textbook_form() -> None:
     rng = np.random.default_rng(3)
     for shape in [(200, 11), (5,), ()]:
         for scale in (1e-9, 1e-3, 0.3, 3.0):
-            a = quat.normalize(rng.normal(size=shape + (4,)))
-            b = quat.normalize(a + scale * rng.normal(size=shape + (4,)))
-            b = b * np.where(rng.uniform(size=shape + (1,)) < 0.4, -1.0, 1.0)
+            a = quat.normalize(rng.normal(size=(*shape, 4)))
+            b = quat.normalize(a + scale * rng.normal(size=(*shape, 4)))
+            b = b * np.where(rng.uniform(size=(*shape, 1)) < 0.4, -1.0, 1.0)
             t = rng.uniform(size=shape)
             if shape:
                 t.reshape(-1)[:2] = [0.0, 1.0]

@@ -377,7 +377,7 @@ class Layer:
         self.grid: list[float] = []
         self.integral: list[float] = []
         if not isinstance(self.rate, float):
-            steps = int(math.ceil(max(duration, last_time) * RATE_GRID_HZ)) + 1
+            steps = math.ceil(max(duration, last_time) * RATE_GRID_HZ) + 1
             self.grid = [k / RATE_GRID_HZ for k in range(steps + 1)]
             rates = [_slot_value(track, self.rate, g) for g in self.grid]
             total = 0.0

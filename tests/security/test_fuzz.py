@@ -49,7 +49,7 @@ ODD_VALUES = ["", " ", "nan", "NaN", "inf", "-INF", "-1", "0", "-0", "0.0001", "
               "-1e308", "1e-320", "9" * 60, "0x10", "1,2", "1 2 3", "a:b", "s1:w0",
               "s1:w999", "s1:start+1", "s1:end-0.5", "intro", "beat", "yuki", "girl",
               "../../x", "/etc/passwd", "\u00fc", "\u201cx\u201d", "true", "stroke", "x" * 300]
-ODD_TEXTS = ODD_VALUES + ['yuki.gesture("beat", 1e308)', "yuki.wait(1e308)",
+ODD_TEXTS = [*ODD_VALUES, 'yuki.gesture("beat", 1e308)', "yuki.wait(1e308)",
                           "yuki.wait(86400)", 'yuki.speak("hunter2")',
                           "yuki.speak(\u201cx\u201d)", 'yuki.setStateParameter("arousal", nan)',
                           'yuki.setStateParameter("arousal", 1, 1e-300)',

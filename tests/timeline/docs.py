@@ -21,7 +21,8 @@ from mpmlc.front.model import (
 
 S = Span("test.mpml")
 LIB = Path("synth.xml")
-_TOKEN = re.compile(r"""\s*(?:(\w+)\s*=\s*)?("(?:[^"\\]|\\.)*"|'[^']*'|[-+0-9.eE]+|true|false)\s*""")
+_TOKEN = re.compile(
+    r"""\s*(?:(\w+)\s*=\s*)?("(?:[^"\\]|\\.)*"|'[^']*'|[-+0-9.eE]+|true|false)\s*""")
 
 
 def call(text: str) -> Call:

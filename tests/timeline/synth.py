@@ -37,8 +37,8 @@ def _bump(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
     return np.sin(np.pi * u) ** 2
 
 
-def _track(duration: float, angles: "callable") -> SampleTrack:  # type: ignore[valid-type]
-    times = np.linspace(0.0, duration, int(round(duration * RATE)) + 1)
+def _track(duration: float, angles: callable) -> SampleTrack:  # type: ignore[valid-type]
+    times = np.linspace(0.0, duration, round(duration * RATE) + 1)
     a = angles(times)  # (F, 3)
     rot = quat.exp_map(a[:, :, None] * AXES[None])
     trans = np.stack([0.02 * a[:, 0], 1.0 + 0.01 * a[:, 1], np.zeros_like(times)], axis=1)

@@ -27,7 +27,8 @@ CASES = sorted(DATA.glob("*.mpml"))
 LIB = synthetic_library()
 
 
-def run_case(path: Path, events: tuple[tuple[str, float], ...] = ()) -> tuple[Timeline | None, Sink]:
+def run_case(path: Path,
+             events: tuple[tuple[str, float], ...] = ()) -> tuple[Timeline | None, Sink]:
     sink = Sink()
     doc = load_document(path, sink, read_library=lambda p, s: LIB.decl)
     assert doc is not None, sink.diagnostics
@@ -47,7 +48,7 @@ def _matches(event: dict[str, Any], pattern: dict[str, Any], times: dict[str, fl
             if abs(event["time"] - want) > 1e-6:
                 return False
             continue
-        got = event.get(key, None)
+        got = event.get(key)
         if isinstance(want, float) and isinstance(got, (int, float)) and not isinstance(got, bool):
             if abs(got - want) > 1e-6:
                 return False

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -38,7 +39,7 @@ def evaluate_track(track, times):  # type: ignore[no-untyped-def]
 
 
 def busy_timeline() -> Timeline:
-    timeline, sink = run_case(DATA / "interrupt.mpml", (("user_waves", 0.8),))
+    timeline, _sink = run_case(DATA / "interrupt.mpml", (("user_waves", 0.8),))
     assert timeline is not None
     return timeline
 
@@ -51,7 +52,7 @@ def test_segments_are_contiguous_and_cover_the_timeline() -> None:
         for track in tl.tracks:
             segs = track.segments
             assert segs[0].start == 0.0 and segs[-1].end == tl.duration
-            for a, b in zip(segs, segs[1:]):
+            for a, b in itertools.pairwise(segs):
                 assert a.end == b.start and b.end > b.start
 
 
@@ -74,12 +75,13 @@ def test_poses_are_unit_and_c1_at_every_junction(case: str, events) -> None:  # 
     assert tl is not None
     track = tl.tracks[0]
     times = np.linspace(0.0, tl.duration, 2001)
-    rot, root = evaluate_track(track, times)
+    rot, _root = evaluate_track(track, times)
     assert np.allclose(np.linalg.norm(rot, axis=-1), 1.0, atol=1e-9)
     d = 2e-4
     junctions = [s.start for s in track.segments[1:]]
     # the hold skipped by the vital delay is a jump inside the gesture: check it too
-    junctions += [e.time for e in tl.events if e.event == "phase" and e.detail.get("phase") == "unwind"]
+    junctions += [e.time for e in tl.events
+                  if e.event == "phase" and e.detail.get("phase") == "unwind"]
     assert junctions or case == "ramp"
     for t in junctions:
         left = np.array([t - 2 * d, t - d, t - 1e-9])
@@ -127,7 +129,7 @@ def test_literal_wins_over_binding() -> None:
     yuki = agent("yuki", param("extraversion", 0.0, ("show_size", "size", (1.0, 0.0))))
     doc = document([yuki], [task("t", act('yuki.gesture("show_size", 0.75)'),
                                  act('yuki.setStateParameter("extraversion", 1.0)'))], ("t",))
-    tl, sink = build(doc)
+    tl, _sink = build(doc)
     assert tl is not None
     seg = next(s for s in tl.tracks[0].segments if isinstance(s, GestureSegment))
     assert seg.adverb_values(np.array([0.0, 5.0]))[:, 0].tolist() == [0.75, 0.75]
@@ -140,7 +142,7 @@ def test_speech_stops_at_the_next_word_boundary_and_voice_is_shared() -> None:
              act('yuki.wait(0.1)')),
         task("urgent", act('yuki.speak("stop")', id="u"), priority=3, on=("p",))],
         ("talk",), ("p",))
-    tl, sink = build(doc, (("p", 0.5),))
+    tl, _sink = build(doc, (("p", 0.5),))
     assert tl is not None
     caps = [(round(c.start, 6), round(c.end, 6), c.text) for c in tl.captions]
     # 0.4 s a word at 150 wpm: at 0.5 s word 2 is being said, it ends at 0.8 s
