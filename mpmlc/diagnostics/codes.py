@@ -157,8 +157,6 @@ BAD_EVENT: Final = _code(
     "T304", "bad-event", ERROR, "an outside event that is malformed or names an unknown perception")
 TASK_NEVER_RUNS: Final = _code("T305", "task-never-runs", WARNING, "a task that nothing starts")
 VITAL_DELAY: Final = _code("T306", "vital-delay", NOTE, "an interruption delayed by a vital phase")
-SKIPPED_VERB: Final = _code(
-    "T307", "skipped-verb", WARNING, "an action with an unknown verb, skipped")
 SYNC_POINT_CUT: Final = _code(
     "T308", "sync-point-cut", NOTE,
     "an action synced to a word that an interruption cut from its speech, skipped")

@@ -31,8 +31,9 @@ from mpmlc.front.model import (
     Task,
     new_action,
 )
+from mpmlc.front.nodes import ActionNode
 from mpmlc.front.source import fast_span
-from mpmlc.library.decl import LibraryDecl
+from mpmlc.library.decl import LibraryDecl, MotionDecl
 
 ReadLibrary = Callable[[Path, Sink], "LibraryDecl | None"]
 
@@ -84,9 +85,10 @@ class Builder:
     _libraries: dict[Path, LibraryDecl | None] = field(default_factory=dict)
     _entity_libraries: dict[str, LibraryDecl | None] = field(default_factory=dict)
     _shapes: dict[str, Any] = field(default_factory=dict)  # call text -> parsed shape
-    # call values checked clean -> motion; the key is the text for a plain call (whose
-    # shape is then in _shapes), else a tuple of the call's values
-    _clean: dict[Any, Any] = field(default_factory=dict)
+    # call values checked clean -> node and motion; the key is the text for a plain call
+    # (whose shape is then in _shapes), else a tuple of the call's values
+    _clean: dict[Any, tuple[ActionNode | None, MotionDecl | None]] = field(
+        default_factory=dict)
 
     @property
     def file(self) -> str:
@@ -509,15 +511,16 @@ class Builder:
             # this line) and motion, and no diagnostics, as parse_call and check_call
             # would give; documents repeat their calls, and this skips both
             call: Call | None = call_on_line(self._shapes[text], *on_line)
-            motion = self._clean[text]
+            node, motion = self._clean[text]
+            node = node.at(call.span) if node is not None and call is not None else None
         else:
             parsed = parse_call(text, span_of, self.sink, self._shapes, on_line)
             if content is not None and parsed.fixes:
                 self.fixes.extend((content.raw(a), content.raw(b - 1) + 1, r)
                                   for a, b, r in parsed.fixes)
             call = parsed.call
-            motion = self.check_call(call, names, text if parsed.plain else None) \
-                if call is not None else None
+            node, motion = self.check_call(call, names, text if parsed.plain else None) \
+                if call is not None else (None, None)
         action_id = element.get("id")
         start = None
         value = element.get("start")
@@ -551,9 +554,10 @@ class Builder:
                                 f"'{motion.name}' has no phase '{align}'", align_span,
                                 checks.did_you_mean(align, [p.name for p in motion.phases],
                                                     "phases"))
-        return new_action(text.strip(), call, span, action_id, start, align)
+        return new_action(text.strip(), call, span, action_id, start, align, node)
 
-    def check_call(self, call: Any, names: checks.Names, text: str | None) -> Any:
+    def check_call(self, call: Call, names: checks.Names,
+                   text: str | None) -> tuple[ActionNode | None, MotionDecl | None]:
         """checks.check_call, skipped for a call whose values were already found clean
         (their diagnostics would differ only in the span, and there are none). The key is
         the call text when the plain path read it (same text, same values)."""
@@ -562,10 +566,10 @@ class Builder:
         if key in self._clean:
             return self._clean[key]
         before = len(self.sink.diagnostics)
-        motion = checks.check_call(call, names, self._entity_libraries, self.sink)
+        node, motion = checks.check_call(call, names, self._entity_libraries, self.sink)
         if len(self.sink.diagnostics) == before:
-            self._clean[key] = motion
-        return motion
+            self._clean[key] = (node, motion)
+        return node, motion
 
     def check_sync(self, ref: Any, task: str, ids: dict[str, tuple[Any, str]],
                    earlier: dict[str, Action], own_id: str | None) -> Any:

@@ -1,5 +1,8 @@
 """Checks of one parsed call: receiver, verb, arity, argument types, and, for gestures,
 motion and adverb names against the entity's motion library (language.md, section 2).
+
+A call that checks clean is bound once, here, into its typed action node (`nodes.py`):
+the timeline reads the node and never the call's arguments.
 """
 
 from __future__ import annotations
@@ -8,8 +11,18 @@ import difflib
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from mpmlc.diagnostics import Sink, Span, codes
+from mpmlc.diagnostics import Severity, Sink, Span, codes
 from mpmlc.front.model import Argument, Call, Entity
+from mpmlc.front.nodes import (
+    ActionNode,
+    Gesture,
+    SetStateParameter,
+    Signal,
+    Speak,
+    UnknownVerb,
+    Wait,
+    Write,
+)
 from mpmlc.library.decl import LibraryDecl, MotionDecl
 
 # verb -> (parameter name, kind, required); kind: string | number | value (number or bool)
@@ -125,56 +138,60 @@ def _example(verb: str) -> str:
 
 
 def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
-                  sink: Sink) -> MotionDecl | None:
-    """gesture(name, adverbs by position or keyword); returns the motion when known."""
+                  sink: Sink) -> tuple[Gesture | None, MotionDecl | None]:
+    """gesture(name, adverbs by position or keyword): the node (None on an error) and
+    the motion when known."""
     positional = call.positional()
     keywords = call.keywords()
     first = positional[0] if positional else keywords.get("name")
     if first is None:
         sink.error(codes.ARITY, "gesture needs the name of a motion", call.span,
                    hint=f"for example {_example('gesture')}")
-        return None
+        return None, None
     if not isinstance(first.value, str):
         sink.error(codes.ARGUMENT_TYPE,
                    f"the motion name must be a string, not {_describe(first.value)}",
                    first.span)
-        return None
+        return None, None
     adverb_args = [a for a in positional if a is not first]
     named = {k: a for k, a in keywords.items() if a is not first}
     for argument in (*adverb_args, *named.values()):
         if not _type_ok(argument.value, "number"):
             sink.error(codes.ARGUMENT_TYPE, f"an adverb value must be a number, not "
                        f"{_describe(argument.value)}", argument.span)
-            return None
+            return None, None
     if not entity.animated or library is None:
-        return None
+        return Gesture(call.receiver, call.span, first.value), None
     motion = library.motion(first.value)
     if motion is None:
         gestures = [m.name for m in library.motions if m.kind == "gesture"]
         sink.error(codes.UNKNOWN_MOTION, f"the motion library of '{entity.name}' has no motion "
                    f"'{first.value}'", first.span, did_you_mean(first.value, gestures,
                                                                  "gestures"))
-        return None
+        return None, None
     if motion.kind != "gesture":
         sink.error(codes.NOT_A_GESTURE, f"'{motion.name}' is a {motion.kind} motion, not a gesture",
                    first.span, "secondary motions run by themselves; bind their adverbs "
                    "with <BindParameter type=\"secondary\">")
-        return None
+        return None, None
     if len(adverb_args) > len(motion.adverbs):
         extra = adverb_args[len(motion.adverbs)]
         listed = ", ".join(a.name for a in motion.adverbs) or "none"
         sink.error(codes.ARITY, f"'{motion.name}' has {len(motion.adverbs)} adverb"
                    f"{'s' * (len(motion.adverbs) != 1)} ({listed}); this value is one too "
                    "many", extra.span)
-        return motion
+        return None, motion
+    ok = True
     given = {adverb.name: argument for adverb, argument in zip(motion.adverbs, adverb_args)}
     for name, argument in named.items():
         if motion.adverb(name) is None:
             sink.error(codes.UNKNOWN_ADVERB,
                        f"'{motion.name}' has no adverb '{name}'", argument.span,
                        did_you_mean(name, [a.name for a in motion.adverbs], "adverbs"))
+            ok = False
         elif name in given:
             sink.error(codes.ARITY, f"the adverb '{name}' is given twice", argument.span)
+            ok = False
         else:
             given[name] = argument
     for name, argument in given.items():
@@ -185,17 +202,31 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
             sink.warning(codes.ADVERB_RANGE,
                          f"{name}={value:g} is outside {adverb.min:g}..{adverb.max:g}"
                          f" for '{motion.name}'; clamped to {clamped:g}", argument.span)
-    return motion
+    if not ok:
+        return None, motion
+    adverbs = tuple((name, float(argument.value)) for name, argument in given.items())
+    return Gesture(call.receiver, call.span, first.value, adverbs), motion
 
 
 def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None],
-               sink: Sink) -> MotionDecl | None:
-    """All checks of one call; returns the gesture's motion when it is known."""
+               sink: Sink) -> tuple[ActionNode | None, MotionDecl | None]:
+    """All checks of one call: its typed node (None when the call has an error) and the
+    gesture's motion when it is known."""
+    before = len(sink.diagnostics)
+    node, motion = _check(call, names, libraries, sink)
+    if node is not None and any(d.severity is Severity.ERROR
+                                for d in sink.diagnostics[before:]):
+        node = None
+    return node, motion
+
+
+def _check(call: Call, names: Names, libraries: dict[str, LibraryDecl | None],
+           sink: Sink) -> tuple[ActionNode | None, MotionDecl | None]:
     entity = names.entities.get(call.receiver)
     if entity is None:
         sink.error(codes.UNKNOWN_ENTITY, f"unknown entity '{call.receiver}' in action call",
                    call.receiver_span, did_you_mean(call.receiver, names.entities, "entities"))
-        return None
+        return None, None
     if call.verb == "gesture":
         return check_gesture(call, entity, libraries.get(entity.name), sink)
     params = SIGNATURES.get(call.verb)
@@ -203,10 +234,10 @@ def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None
         sink.warning(codes.UNKNOWN_VERB,
                      f"unknown verb '{call.verb}'; this action is skipped when baking",
                      call.verb_span, did_you_mean(call.verb, VERBS, "verbs"))
-        return None
+        return UnknownVerb(call.receiver, call.span, call.verb), None
     bound = bind(call, call.verb, params, sink)
     if bound is None:
-        return None
+        return None, None
     if call.verb == "setStateParameter":
         _check_state(call, entity, bound, sink)
     elif call.verb == "signal":
@@ -216,7 +247,31 @@ def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None
                        f"unknown perception '{name}'", bound["perception"].span,
                        did_you_mean(name, names.perceptions, "perceptions")
                        + "; declare it with <Perception name=\"...\"/> in <Body>")
-    return None
+    return _node(call, bound), None
+
+
+def _number(argument: Argument | None, default: float) -> float:
+    """A bound number (true/false as 1.0/0.0), or `default` when it was not given."""
+    return default if argument is None else float(argument.value)
+
+
+def _node(call: Call, bound: dict[str, Argument]) -> ActionNode:
+    """The typed node of a call whose arguments `bind` matched and checked."""
+    who, span = call.receiver, call.span
+    if call.verb == "speak":
+        seconds = bound.get("seconds")
+        return Speak(who, span, str(bound["text"].value),
+                     None if seconds is None else float(seconds.value))
+    if call.verb == "write":
+        return Write(who, span, str(bound["text"].value))
+    if call.verb == "wait":
+        return Wait(who, span, max(_number(bound["seconds"], 0.0), 0.0))
+    if call.verb == "setStateParameter":
+        return SetStateParameter(who, span, str(bound["name"].value),
+                                 _number(bound["value"], 0.0),
+                                 max(_number(bound.get("seconds"), 0.0), 0.0))
+    assert call.verb == "signal", call.verb  # SIGNATURES has no other verb
+    return Signal(who, span, str(bound["perception"].value))
 
 
 def _check_state(call: Call, entity: Entity, bound: dict[str, Argument], sink: Sink) -> None:

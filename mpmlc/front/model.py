@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mpmlc.diagnostics import Span
+from mpmlc.front.nodes import ActionNode
 
 Value = str | float | bool  # a literal argument of an action call
 
@@ -55,7 +56,8 @@ class SyncRef:
 
 @dataclass(frozen=True)
 class Action:
-    """One Action element: its parsed call (None when the text did not parse)."""
+    """One Action element: its parsed call (None when the text did not parse) and the
+    call bound into its typed node (None when the call has an error)."""
 
     text: str
     call: Call | None
@@ -63,6 +65,7 @@ class Action:
     id: str | None = None
     start: SyncRef | None = None
     align: str | None = None  # a phase name of the gesture, only with `start`
+    node: ActionNode | None = None
 
 
 # A 6 MB document has 64,000 actions; a frozen dataclass's __init__ sets each field with
@@ -96,12 +99,12 @@ def new_call(receiver: str, verb: str, args: tuple[Argument, ...], span: Span,
 
 
 def new_action(text: str, call: Call | None, span: Span, id: str | None,
-               start: SyncRef | None, align: str | None) -> Action:
+               start: SyncRef | None, align: str | None, node: ActionNode | None) -> Action:
     """`Action(...)` with every field, without the frozen dataclass's `__init__`."""
     action = _new(Action)
     d = action.__dict__
     d["text"], d["call"], d["span"] = text, call, span
-    d["id"], d["start"], d["align"] = id, start, align
+    d["id"], d["start"], d["align"], d["node"] = id, start, align, node
     return action
 
 

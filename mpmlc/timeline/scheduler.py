@@ -45,7 +45,7 @@ language spec is silent:
   start == end); `wait(seconds)`; `setStateParameter(name, value, seconds=0)` lasts
   `seconds` (the ramp runs while the task goes on only when later actions use `start`);
   `signal(p)` takes no time and starts its tasks after the current event; an unknown
-  verb is T307 and takes no time.
+  verb (S211, from the front end) is skipped and takes no time.
 - Guards: an event past `max_duration` is T300; more than 1000 firings of one
   perception is T301; start references that can never be met (a cycle) are T302,
   checked before simulating; the whole loop is bounded by an event budget.
@@ -64,6 +64,16 @@ import numpy as np
 
 from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Action, Document, Task
+from mpmlc.front.nodes import (
+    ActionNode,
+    Gesture,
+    SetStateParameter,
+    Signal,
+    Speak,
+    UnknownVerb,
+    Wait,
+    Write,
+)
 from mpmlc.library.types import Library
 from mpmlc.motion.shepard import shepard_weights
 from mpmlc.timeline.body import Body, GestureRequest, Listener
@@ -74,7 +84,6 @@ from mpmlc.timeline.types import Caption, TraceEvent
 STORM_LIMIT = 1000
 EVENT_BUDGET = 2_000_000
 REALIGN_STEPS = 60  # bounded root finding for an aligned begin time
-KNOWN_VERBS = ("gesture", "speak", "write", "setStateParameter", "wait", "signal")
 
 
 @dataclass(eq=False)
@@ -114,8 +123,13 @@ class ActionRun:
         return self.action.id or " ".join(self.action.text.split())
 
     @property
+    def node(self) -> ActionNode | None:
+        return self.action.node
+
+    @property
     def verb(self) -> str:
-        return self.action.call.verb if self.action.call else ""
+        node = self.action.node
+        return node.verb if node is not None else ""
 
     @property
     def receiver(self) -> str:
@@ -203,24 +217,6 @@ class TaskRun:
 
 # The time of a sync point that never comes (a word of a speech cut by an interruption).
 NEVER = math.inf
-
-
-def _arg(action: Action, name: str, position: int) -> Any:
-    call = action.call
-    assert call is not None
-    kw = call.keywords()
-    if name in kw:
-        return kw[name].value
-    pos = call.positional()
-    return pos[position].value if position < len(pos) else None
-
-
-def _number(value: Any, default: float) -> float:
-    if isinstance(value, bool):
-        return 1.0 if value else 0.0
-    if isinstance(value, (int, float)) and math.isfinite(value):
-        return float(value)
-    return default
 
 
 class Scheduler:
@@ -660,7 +656,7 @@ class Scheduler:
         entity = self.doc.entity(a.receiver)
         if body is None or motion is None or entity is None or not k:
             return None
-        spec = adverb_spec(entity, motion, self._literals(a, motion))
+        spec = adverb_spec(entity, motion, self._literals(a))
         probe = GestureRequest(motion, spec, None, None, "", "")
 
         def miss(b: float) -> float | None:
@@ -706,23 +702,16 @@ class Scheduler:
 
     def _motion(self, a: ActionRun) -> Any:
         body = self.bodies.get(a.receiver)
-        name = _arg(a.action, "name", 0)
-        if body is None or not isinstance(name, str):
+        node = a.node
+        if body is None or not isinstance(node, Gesture):
             return None, None
-        return body, body.library.motions.get(name)
+        return body, body.library.motions.get(node.motion)
 
-    def _literals(self, a: ActionRun, motion: Any) -> dict[str, float]:
-        call = a.action.call
-        assert call is not None
-        names = [ad.name for ad in motion.decl.adverbs]
-        out: dict[str, float] = {}
-        for i, arg in enumerate(call.positional()[1:]):
-            if i < len(names):
-                out[names[i]] = _number(arg.value, float(motion.default[i]))
-        for key, arg in call.keywords().items():
-            if key in names:
-                out[key] = _number(arg.value, float(motion.default[names.index(key)]))
-        return out
+    @staticmethod
+    def _literals(a: ActionRun) -> dict[str, float]:
+        """The gesture's literal adverb values, by adverb name (bound by the front end)."""
+        node = a.node
+        return dict(node.adverbs) if isinstance(node, Gesture) else {}
 
     def _lead_time(self, a: ActionRun, at: float) -> float:
         body, motion = self._motion(a)
@@ -732,7 +721,7 @@ class Scheduler:
         k = motion.decl.phase_index(a.action.align)
         if k is None:
             return 0.0
-        spec = adverb_spec(entity, motion, self._literals(a, motion))
+        spec = adverb_spec(entity, motion, self._literals(a))
         w = shepard_weights(motion.positions, spec.values(np.array([at]), body.state.curves()),
                             motion.lo, motion.hi)
         prof = (w @ motion.boundaries)[0]
@@ -755,103 +744,95 @@ class Scheduler:
         return at - begin
 
     def start_action(self, a: ActionRun, t: float) -> None:
-        call = a.action.call
+        node = a.node
         r = a.run
-        if call is None:
+        if node is None:  # the call did not parse or check (the document has errors)
             a.status, a.start = "running", t
             self.end_action(a, t)
             return
-        verb, who = call.verb, call.receiver
-        if verb == "speak" and self.voice_free.get(who, 0.0) > t:
+        who = node.receiver
+        if isinstance(node, Speak) and self.voice_free.get(who, 0.0) > t:
             a.status = "scheduled"
             a.token += 1
             self.push(self.voice_free[who], "action-start", a, a.token)
             return
         a.status, a.start = "running", t
-        if verb not in KNOWN_VERBS:
-            self.sink.warning(codes.SKIPPED_VERB,
-                              f"'{verb}' is not a verb mpmlc knows; the action is "
-                              "skipped", call.verb_span)
-            self.trace(t, who, "skipped", r.task.name, a.label, verb=verb)
-            self.end_action(a, t, log=False)
-            return
-        if verb != "gesture":
-            self.trace(t, who, "start", r.task.name, a.label, verb=verb)
-        if verb == "gesture":
-            body, motion = self._motion(a)
-            entity = self.doc.entity(who)
-            if body is None or motion is None or entity is None:
-                self.trace(t, who, "start", r.task.name, a.label, verb=verb)
+        match node:
+            case UnknownVerb():  # warned by the front end (S211)
+                self.trace(t, who, "skipped", r.task.name, a.label, verb=node.verb)
+                self.end_action(a, t, log=False)
+            case Gesture():
+                self._gesture(a, node, t)
+            case Speak():
+                self.trace(t, who, "start", r.task.name, a.label, verb=node.verb)
+                entity = self.doc.entity(who)
+                rate = entity.speech_rate if entity is not None else 150.0
+                timing = word_timings(node.text, rate, node.seconds)
+                a.words = timing.shifted(t)
+                a.predicted_end = t + timing.duration
+                self.voice_free[who] = a.predicted_end
+                self.trace(t, who, "speak", r.task.name, a.label, text=node.text,
+                           words=len(timing.words), duration=float(timing.duration))
+                self._end_after(a, t, timing.duration)
+            case Write():
+                self.trace(t, who, "start", r.task.name, a.label, verb=node.verb)
+                self.captions.append(Caption(t, t, who, node.text, "write"))
                 self.end_action(a, t)
-                return
-            spec = adverb_spec(entity, motion, self._literals(a, motion))
-            # the adverbs the gesture starts with (literal, bound or default), so that a
-            # binding's effect can be read off the trace
-            values = spec.values(np.array([t]), self.stores[who].curves())[0]
-            self.trace(t, who, "start", r.task.name, a.label, verb=verb,
-                       **{f"adverb:{adv.name}": float(v)
-                          for adv, v in zip(motion.decl.adverbs, values)})
-            align = motion.decl.phase_index(a.action.align) if a.action.align else None
-            req = GestureRequest(motion, spec, a, r, r.task.name, a.label, align,
-                                 a.align_target)
-            a.request = req
-            body.request(req, t)
-        elif verb == "speak":
-            entity = self.doc.entity(who)
-            rate = entity.speech_rate if entity is not None else 150.0
-            text = _arg(a.action, "text", 0)
-            text = text if isinstance(text, str) else ""
-            seconds = _arg(a.action, "seconds", 1)
-            sec = _number(seconds, -1.0) if seconds is not None else None
-            timing = word_timings(text, rate, sec if sec is not None and sec >= 0 else None)
-            a.words = timing.shifted(t)
-            a.predicted_end = t + timing.duration
-            self.voice_free[who] = a.predicted_end
-            self.trace(t, who, "speak", r.task.name, a.label, text=text,
-                       words=len(timing.words), duration=float(timing.duration))
-            if timing.duration <= 0:
+            case Wait():
+                self.trace(t, who, "start", r.task.name, a.label, verb=node.verb)
+                a.predicted_end = t + node.seconds
+                self._end_after(a, t, node.seconds)
+            case SetStateParameter():
+                self.trace(t, who, "start", r.task.name, a.label, verb=node.verb)
+                self._ramp(a, node, t)
+            case Signal():
+                self.trace(t, who, "start", r.task.name, a.label, verb=node.verb)
+                self.fire(node.perception, t, f"{r.task.name}:{a.label}", who)
                 self.end_action(a, t)
-            else:
-                self.push(a.predicted_end, "action-end", a, a.token)
-        elif verb == "write":
-            text = _arg(a.action, "text", 0)
-            self.captions.append(Caption(t, t, who, text if isinstance(text, str) else "",
-                                         "write"))
-            self.end_action(a, t)
-        elif verb == "wait":
-            seconds = max(_number(_arg(a.action, "seconds", 0), 0.0), 0.0)
-            a.predicted_end = t + seconds
-            if seconds <= 0:
-                self.end_action(a, t)
-            else:
-                self.push(a.predicted_end, "action-end", a, a.token)
-        elif verb == "setStateParameter":
-            self._ramp(a, t)
-        elif verb == "signal":
-            name = _arg(a.action, "perception", 0)
-            if isinstance(name, str):
-                self.fire(name, t, f"{r.task.name}:{a.label}", who)
-            self.end_action(a, t)
 
-    def _ramp(self, a: ActionRun, t: float) -> None:
-        who = a.receiver
-        name = _arg(a.action, "name", 0)
-        store = self.stores.get(who)
-        if store is None or not isinstance(name, str) or store.entity.state_parameter(name) is None:
+    def _end_after(self, a: ActionRun, t: float, seconds: float) -> None:
+        """End `a` now when it takes no time, else at its predicted end."""
+        if seconds <= 0:
+            self.end_action(a, t)
+        else:
+            assert a.predicted_end is not None
+            self.push(a.predicted_end, "action-end", a, a.token)
+
+    def _gesture(self, a: ActionRun, node: Gesture, t: float) -> None:
+        r, who = a.run, node.receiver
+        body, motion = self._motion(a)
+        entity = self.doc.entity(who)
+        if body is None or motion is None or entity is None:
+            self.trace(t, who, "start", r.task.name, a.label, verb=node.verb)
             self.end_action(a, t)
             return
-        value = _number(_arg(a.action, "value", 1), store.value(name, t))
-        seconds = max(_number(_arg(a.action, "seconds", 2), 0.0), 0.0)
-        v0, v1 = store.ramp(name, t, value, seconds)
+        spec = adverb_spec(entity, motion, self._literals(a))
+        # the adverbs the gesture starts with (literal, bound or default), so that a
+        # binding's effect can be read off the trace
+        values = spec.values(np.array([t]), self.stores[who].curves())[0]
+        self.trace(t, who, "start", r.task.name, a.label, verb=node.verb,
+                   **{f"adverb:{adv.name}": float(v)
+                      for adv, v in zip(motion.decl.adverbs, values)})
+        align = motion.decl.phase_index(a.action.align) if a.action.align else None
+        req = GestureRequest(motion, spec, a, r, r.task.name, a.label, align,
+                             a.align_target)
+        a.request = req
+        body.request(req, t)
+
+    def _ramp(self, a: ActionRun, node: SetStateParameter, t: float) -> None:
+        who, name = node.receiver, node.name
+        store = self.stores.get(who)
+        if store is None or store.entity.state_parameter(name) is None:
+            self.end_action(a, t)
+            return
+        seconds = node.seconds
+        v0, v1 = store.ramp(name, t, node.value, seconds)
         self.trace(t, who, "ramp", a.run.task.name, a.label, parameter=name, value_from=v0,
                    value_to=v1, seconds=seconds)
         if who in self.bodies:
             self.bodies[who].state_changed(name, t)
         a.predicted_end = t + seconds
-        if seconds <= 0:
-            self.end_action(a, t)
-        else:
-            self.push(a.predicted_end, "action-end", a, a.token)
+        self._end_after(a, t, seconds)
 
     def end_action(self, a: ActionRun, t: float, interrupted: bool = False,
                    log: bool = True) -> None:

@@ -118,3 +118,16 @@ def test_every_code_is_documented() -> None:
         encoding="utf-8")
     missing = [code for code in CODES if f"### {code}" not in docs]
     assert missing == []
+
+
+def test_an_unknown_verb_is_reported_once_when_simulating() -> None:
+    """Bound once in the front end: S211 there, and no second report from the timeline
+    (it was T307 too); the action is skipped, as the trace says."""
+    doc = Path(__file__).resolve().parents[1] / "data" / "documents" / "s211_unknown_verb.mpml"
+    result = CliRunner().invoke(main, ["simulate", str(doc), "--format", "json"])
+    assert result.exit_code == 0, result.output
+    trace = json.loads(result.stdout)
+    assert [e["event"] for e in trace["events"] if e.get("detail", {}).get("verb") == "dance"
+            or e["event"] == "skipped"] == ["skipped"]
+    assert "warning[S211]" in result.stderr and "T307" not in result.stderr
+    assert result.stderr.strip().endswith("0 errors, 1 warning")

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
+from functools import cache
 from pathlib import Path
 
-from mpmlc.diagnostics import Span
+from mpmlc.diagnostics import Sink, Span
+from mpmlc.front import checks
 from mpmlc.front.model import (
     Action,
     Argument,
@@ -18,6 +21,7 @@ from mpmlc.front.model import (
     SyncRef,
     Task,
 )
+from mpmlc.library.decl import LibraryDecl
 
 S = Span("test.mpml")
 LIB = Path("synth.xml")
@@ -77,7 +81,27 @@ def param(name: str, default: float, *bindings: tuple[str, str, tuple[float, ...
                           tuple(Binding("gesture", m, s, mp, S) for m, s, mp in bindings), S)
 
 
+@cache
+def _synth_decl() -> LibraryDecl:
+    from tests.timeline.synth import synthetic_library
+
+    return synthetic_library().decl
+
+
 def document(entities: list[Entity], tasks: list[Task], start: tuple[str, ...],
              perceptions: tuple[str, ...] = ()) -> Document:
+    """The document, each call bound into its action node as the front end does (the
+    synthetic library for entities that use it); a call with an error gets no node."""
+    names = checks.Names({e.name: e for e in entities}, perceptions)
+    decls = {e.name: _synth_decl() if e.library_path == LIB else None for e in entities}
+
+    def bound(action: Action) -> Action:
+        if action.call is None:
+            return action
+        node, _ = checks.check_call(action.call, names, decls, Sink())
+        return dataclasses.replace(action, node=node)
+
+    tasks = [dataclasses.replace(t, actions=tuple(bound(a) for a in t.actions))
+             for t in tasks]
     return Document(Path("test.mpml"), "1.0", tuple(entities),
                     tuple(Perception(p, S) for p in perceptions), tuple(tasks), start, S)

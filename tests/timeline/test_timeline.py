@@ -190,11 +190,15 @@ def test_sync_cycle_is_T302() -> None:
     assert tl is None and [d.code for d in sink.errors] == ["T302"]
 
 
-def test_unknown_verb_is_skipped_with_T307() -> None:
+def test_unknown_verb_is_skipped_and_reported_once_by_the_front_end() -> None:
+    """The front end warns S211; the timeline skips the action without a second report
+    (it was T307 as well)."""
     doc = document([agent("yuki")], [task("t", act('yuki.dance(2)'), act('yuki.wait(1)'))], ("t",))
     tl, sink = build(doc)
-    assert tl is not None and [d.code for d in sink.diagnostics] == ["T307"]
+    assert tl is not None and sink.diagnostics == []
     assert tl.duration == 1.0
+    skipped = [e for e in tl.events if e.event == "skipped"]
+    assert [(e.time, e.detail) for e in skipped] == [(0.0, {"verb": "dance"})]
 
 
 def test_request_during_transition_starts_a_new_one() -> None:
