@@ -14,6 +14,7 @@ import numpy as np
 
 from mpmlc.library.decl import LibraryDecl, MotionDecl
 from mpmlc.motion.blend import SampleTrack
+from mpmlc.motion.shepard import shepard_weights
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,17 @@ class MotionData:
     @property
     def phase_count(self) -> int:
         return int(self.boundaries.shape[1] - 1)
+
+    def weights(self, values: np.ndarray) -> np.ndarray:
+        """The samples' Shepard weights (Q, K) at adverb values `values (Q, D)`
+        (motion.md section 2)."""
+        return shepard_weights(self.positions, values, self.lo, self.hi)
+
+    def blended_boundaries(self, values: np.ndarray) -> np.ndarray:
+        """The phase boundaries (Q, n+1) the samples blend to at `values (Q, D)`: the
+        Shepard weights, then the weighted sum of the samples' boundaries."""
+        result: np.ndarray = self.weights(values) @ self.boundaries
+        return result
 
 
 @dataclass(frozen=True)

@@ -80,7 +80,7 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
 def build_timeline(document: Document, libraries: dict[Path, Library],
                    options: TimelineOptions, sink: Sink) -> Timeline | None:
     """Simulate `document` with the outside `options.events`; None on a timeline error."""
-    from mpmlc.timeline.scheduler import plan
+    from mpmlc.timeline.passes import plan
 
     declared = {p.name for p in document.perceptions}
     bad = False

@@ -42,7 +42,6 @@ import numpy as np
 from mpmlc.library.types import Library, MotionData
 from mpmlc.motion.blend import evaluate_blend
 from mpmlc.motion.phases import plan_interruption
-from mpmlc.motion.shepard import shepard_weights
 from mpmlc.motion.timewarp import normalised_from_blended
 from mpmlc.motion.transition import (
     Junction,
@@ -233,16 +232,12 @@ class Body:
     def _profile(self, req: GestureRequest) -> Callable[[np.ndarray], np.ndarray]:
         motion = req.motion
         if not req.adverbs.bound:
-            w = shepard_weights(motion.positions, req.adverbs.values(np.zeros(1), {}),
-                                motion.lo, motion.hi)
-            prof = w @ motion.boundaries
+            prof = motion.blended_boundaries(req.adverbs.values(np.zeros(1), {}))
             return lambda grid: np.broadcast_to(prof, (grid.shape[0], prof.shape[1]))
         curves = self.state.curves()
 
         def profile(grid: np.ndarray) -> np.ndarray:
-            w = shepard_weights(motion.positions, req.adverbs.values(grid, curves),
-                                motion.lo, motion.hi)
-            return np.asarray(w @ motion.boundaries)
+            return motion.blended_boundaries(req.adverbs.values(grid, curves))
         return profile
 
     def _open_gesture(self, req: GestureRequest, t: float, first: int) -> None:
@@ -283,7 +278,7 @@ class Body:
     def _compute_entry(self, m: MotionData, values: np.ndarray) -> Junction:
         """`C_E` of motion `m` at adverb values `values (1, D)`: poses at t, t + H, t + 2H
         after the start of phase 1."""
-        w = shepard_weights(m.positions, values, m.lo, m.hi)
+        w = m.weights(values)
         prof = (w @ m.boundaries)[0]
         tb = prof[1] + np.array([0.0, H, 2 * H])
         tn = normalised_from_blended(tb, np.broadcast_to(prof, (3, prof.shape[0])))

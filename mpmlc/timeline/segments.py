@@ -17,7 +17,6 @@ import numpy as np
 
 from mpmlc.library.types import MotionData
 from mpmlc.motion.blend import evaluate_blend
-from mpmlc.motion.shepard import shepard_weights
 from mpmlc.motion.transition import TransitionPlan, evaluate_transition
 from mpmlc.timeline.clock import interpolate_knots
 from mpmlc.timeline.state import AdverbSpec
@@ -71,8 +70,7 @@ class GestureSegment:
 
     def weights(self, times: np.ndarray) -> np.ndarray:
         """The samples' blend weights at `times`: (Q, K)."""
-        m = self.motion
-        return shepard_weights(m.positions, self.adverb_values(times), m.lo, m.hi)
+        return self.motion.weights(self.adverb_values(times))
 
     def blend_inputs(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """What ``evaluate`` hands to ``evaluate_blend``: ``weights (Q, K), tn (Q,)``
