@@ -55,15 +55,15 @@ def fmt(values: np.ndarray | tuple[float, ...], digits: int = 4) -> str:
 
 def walkthrough() -> str:
     """Call the stages one after another on SAMPLE and describe what each returns."""
+    from mpmlc import __version__
     from mpmlc.bake.evaluate import evaluate_timeline, frame_times
     from mpmlc.bake.gltf_pack import pack, to_glb
     from mpmlc.bake.gltf_writer import build_scene
-    from mpmlc import __version__
     from mpmlc.diagnostics import Sink
     from mpmlc.front import load_document
     from mpmlc.library import load_library
-    from mpmlc.pipeline import TimelineOptions
     from mpmlc.timeline import build_timeline
+    from mpmlc.timeline.options import TimelineOptions
 
     rel = SAMPLE.relative_to(ROOT).as_posix()
     out: list[str] = []
@@ -216,7 +216,9 @@ def walkthrough() -> str:
         out.append(f"read back with pygltflib: {len(back.nodes)} nodes, scene extras "
                    f"keys {sorted(back.scenes[0].extras['mpmlc'])}")
     out.append("```\n")
-    from mpmlc.pipeline import BakeOptions, FrontOptions, bake
+    from mpmlc.bake.options import BakeOptions
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import bake
 
     with tempfile.TemporaryDirectory() as tmp:
         written = Path(tmp) / "hello.glb"

@@ -185,7 +185,7 @@ def main() -> None:
 def validate(files: tuple[Path, ...], resource_dirs: tuple[Path, ...], fix_typography: bool,
              **common: Any) -> None:
     """Check MPML3D documents: XML, schema, names, calls, bindings, resources."""
-    from mpmlc.pipeline import FrontOptions
+    from mpmlc.front.options import FrontOptions
     from mpmlc.pipeline import validate as run_validate
 
     report = _make_report(**common)
@@ -250,7 +250,7 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
 
 def _timeline_options(event: tuple[tuple[str, float], ...], events_file: Path | None,
                       max_duration: float, sink: Sink) -> Any:
-    from mpmlc.pipeline import TimelineOptions
+    from mpmlc.timeline.options import TimelineOptions
 
     events = tuple(event) + _read_events_file(events_file, sink)
     return TimelineOptions(tuple(sorted(events, key=lambda e: e[1])), max_duration)
@@ -290,7 +290,8 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
          fps: float, tolerance: float, trace: Path | None, captions: Path | None,
          no_secondary: bool, **common: Any) -> None:
     """Compile a presentation into a glTF 2.0 animation (.glb or .gltf)."""
-    from mpmlc.pipeline import BakeOptions, FrontOptions
+    from mpmlc.bake.options import BakeOptions
+    from mpmlc.front.options import FrontOptions
     from mpmlc.pipeline import bake as run_bake
 
     report = _make_report(**common)
@@ -341,7 +342,7 @@ class _progress:
 def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str, float], ...],
              events_file: Path | None, max_duration: float, **common: Any) -> None:
     """Print the timeline bake would produce, without writing glTF."""
-    from mpmlc.pipeline import FrontOptions
+    from mpmlc.front.options import FrontOptions
     from mpmlc.pipeline import simulate as run_simulate
 
     report = _make_report(**common)
@@ -357,16 +358,16 @@ def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str
             # the same document `bake --trace` writes, at bake's default frame rate
             from mpmlc.bake.trace import trace_bytes
 
-            click.echo(trace_bytes(timeline, 30.0, __version__, sink.redact).decode("utf-8"),
+            click.echo(trace_bytes(timeline, 30.0, __version__, timeline.secrets).decode("utf-8"),
                        nl=False)
         elif report.format == "text":
-            _print_timeline(timeline, report, sink.redact)
+            _print_timeline(timeline, report, timeline.secrets)
     # json mode prints the trace on stdout, so diagnostics go as text on stderr
     _run(Report(**{**report.__dict__, "format": "text"}) if report.format == "json" else report,
          body)
 
 
-def _print_timeline(timeline: Any, report: Report, secrets: set[str]) -> None:
+def _print_timeline(timeline: Any, report: Report, secrets: frozenset[str]) -> None:
     from rich.console import Console
     from rich.table import Table
 

@@ -11,42 +11,17 @@ that `mpmlc validate` starts fast.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mpmlc.diagnostics import Sink
 from mpmlc.front.model import Document
+from mpmlc.front.options import FrontOptions
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # each stage's options live in the stage (and import numpy there)
+    from mpmlc.bake.options import BakeOptions, Progress
+    from mpmlc.timeline.options import TimelineOptions
     from mpmlc.timeline.types import Timeline
-
-
-@dataclass(frozen=True)
-class FrontOptions:
-    resource_dirs: tuple[Path, ...] = ()
-    fix_typography: bool = False
-
-
-@dataclass(frozen=True)
-class TimelineOptions:
-    events: tuple[tuple[str, float], ...] = ()  # (perception, seconds) from outside
-    max_duration: float = 3600.0
-
-
-@dataclass(frozen=True)
-class BakeOptions:
-    output: Path
-    fps: float = 30.0
-    tolerance: float = 0.0  # radians; 0 keeps every key
-    trace: Path | None = None
-    captions: Path | None = None
-    secondary: bool = True
-    timeline: TimelineOptions = field(default_factory=TimelineOptions)
-
-
-Progress = Callable[[float], None]  # called with the fraction done, 0..1
 
 
 def validate(path: Path, options: FrontOptions, sink: Sink) -> Document | None:
@@ -62,7 +37,7 @@ def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
     document = validate(path, front, sink)
     if document is None or sink.has_errors:
         return None
-    from mpmlc.library import load_library
+    from mpmlc.library import load_library, load_model
     from mpmlc.timeline import build_timeline
 
     libraries = {}
@@ -75,7 +50,16 @@ def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
             libraries[entity.library_path] = library
     if sink.has_errors:
         return None
-    return build_timeline(document, libraries, options, sink)
+    models = {}  # an entity's own model, when its library's skeleton has no mesh (BVH)
+    for entity in document.entities:
+        library = libraries.get(entity.library_path) if entity.library_path else None
+        if (entity.animated and library is not None and library.skeleton.mesh is None
+                and entity.model_path is not None):
+            span = next((r.span for r in entity.resources if r.type == "model"), entity.span)
+            mesh = load_model(entity.model_path, library.skeleton, sink, span)
+            if mesh is not None:
+                models[entity.name] = mesh
+    return build_timeline(document, libraries, options, sink, models)
 
 
 def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 from mpmlc.diagnostics import Sink, Span, codes
 
 if TYPE_CHECKING:
-    from mpmlc.pipeline import BakeOptions, Progress
+    from mpmlc.bake.options import BakeOptions, Progress
     from mpmlc.timeline.types import Timeline
 
 MAX_FPS = 240.0
@@ -101,7 +101,7 @@ def bake_timeline(timeline: Timeline, options: BakeOptions, sink: Sink,
     Returns True when every output was written; otherwise diagnostics are in ``sink``
     and no output file was created or changed.
     """
-    from mpmlc.bake.atomic import write_all
+    from mpmlc.atomic import write_all
 
     if not _check_options(options, sink):
         return False
@@ -118,7 +118,7 @@ def bake_timeline(timeline: Timeline, options: BakeOptions, sink: Sink,
                    f"above the limit of {MAX_JOINT_FRAMES:.0e}",
                    hint="lower --fps, or bake a shorter presentation")
         return False
-    files = render_outputs(timeline, options, progress, frozenset(sink.redact))
+    files = render_outputs(timeline, options, progress, timeline.secrets)
     try:
         write_all(files)
     except OSError as exc:

@@ -26,7 +26,7 @@ import numpy as np
 import pygltflib
 
 from mpmlc.bake.evaluate import BakedTrack
-from mpmlc.bake.figure import capsule_figure, inverse_bind_matrices
+from mpmlc.bake.figure import capsule_figure
 from mpmlc.bake.gltf_pack import Accessor, Animation, Channel, Material, Mesh, Node, Scene, Skin
 from mpmlc.bake.keys import reduce_rotation_keys, reduce_translation_keys
 from mpmlc.front.model import Entity
@@ -130,39 +130,14 @@ def build_skin(name: str, skeleton: Skeleton, joints: list[Node], mesh: SkinnedM
                 skeleton=joints[skeleton.root])
 
 
-def model_mesh(entity: Entity, skeleton: Skeleton) -> SkinnedMesh | None:
-    """The skinned mesh of the entity's model resource, rebound to the library's skeleton
-    by joint name; None when there is none or it uses a joint the skeleton lacks."""
-    from mpmlc.diagnostics import Sink, Span
-    from mpmlc.library.skeleton import read_skeleton
-
-    path = entity.model_path
-    if path is None or path.suffix.lower() not in (".glb", ".gltf") or not path.is_file():
-        return None
-    model = read_skeleton(path, 1.0, Sink(), Span(str(path)))
-    if model is None or model.mesh is None:
-        return None
-    index = {name: j for j, name in enumerate(skeleton.names)}
-    used = np.unique(np.asarray(model.mesh.joints)[np.asarray(model.mesh.weights) > 0])
-    if any(model.names[int(j)] not in index for j in used):
-        return None
-    remap = np.array([index.get(name, 0) for name in model.names], dtype=np.int64)
-    inverse = inverse_bind_matrices(skeleton).copy()
-    known = np.array([name in index for name in model.names])
-    inverse[remap[known]] = np.asarray(model.mesh.inverse_bind)[known]
-    mesh = model.mesh
-    return SkinnedMesh(mesh.positions, mesh.normals,
-                       remap[np.asarray(mesh.joints, dtype=np.int64)].astype(np.uint16),
-                       mesh.weights, mesh.indices, inverse, mesh.base_color)
-
-
 def body_mesh(baked: BakedTrack) -> SkinnedMesh:
-    """The character's mesh: the skeleton's own, else the model resource's, else capsules."""
+    """The character's mesh: the skeleton's own, else the model resource's (loaded by the
+    library stage), else capsules."""
     skeleton = baked.skeleton
     if skeleton.mesh is not None:
         return skeleton.mesh
-    from_model = model_mesh(baked.track.entity, skeleton)
-    return from_model if from_model is not None else capsule_figure(skeleton)
+    model = baked.track.model_mesh
+    return model if model is not None else capsule_figure(skeleton)
 
 
 class _Times:

@@ -141,6 +141,9 @@ RESOURCE_ESCAPE: Final = _code(
     "a resource path that leaves the document folder and every resource folder")
 BAD_LIBRARY: Final = _code(
     "S252", "bad-library", ERROR, "the entity's motion library has errors (run lint-phases on it)")
+MODEL_UNUSABLE: Final = _code(
+    "S254", "model-unusable", WARNING,
+    "a model resource that cannot be read or does not fit the motion library's skeleton")
 NO_HUMAN_ENTITY: Final = _code(
     "S253", "no-human-entity", NOTE, "an entity whose type is not human is a static prop")
 UNUSED_PERCEPTION: Final = _code(

@@ -9,13 +9,11 @@ One public function, `load_document`. It imports neither numpy nor pygltflib, so
 
 from __future__ import annotations
 
-import contextlib
 import gc
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
+from mpmlc.atomic import write_all
 from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.front.build import Builder, ReadLibrary
 from mpmlc.front.locate import Locator
@@ -147,24 +145,6 @@ def _roots(path: Path, resource_dirs: tuple[Path, ...] | list[Path]) -> tuple[Pa
     return (folder, *(Path(d) for d in resource_dirs), bundled_resources())
 
 
-def _write_atomically(path: Path, text: str, bom: bool) -> None:
-    """Temp file in the same folder, then os.replace: the file is whole or untouched."""
-    data = (b"\xef\xbb\xbf" if bom else b"") + text.encode("utf-8")
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as out:
-            out.write(data)
-            out.flush()
-            os.fsync(out.fileno())
-        with contextlib.suppress(OSError):
-            os.chmod(temp, path.stat().st_mode & 0o7777)
-        os.replace(temp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(temp)
-        raise
-
-
 def rewrite_typography(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] = (),
                    read_library: ReadLibrary | None = None) -> int:
     """Rewrite typographic quotes and dashes in markup and around action strings to ASCII,
@@ -185,7 +165,8 @@ def rewrite_typography(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] =
         text = apply(text, builder.fixes)
     if count:
         try:
-            _write_atomically(path, text, data.startswith(b"\xef\xbb\xbf"))
+            bom = b"\xef\xbb\xbf" if data.startswith(b"\xef\xbb\xbf") else b""
+            write_all([(path, bom + text.encode("utf-8"))], keep_mode=True)
         except OSError as exc:
             sink.error(codes.UNREADABLE_FILE,
                        f"cannot rewrite the file: {exc.strerror or type(exc).__name__}",

@@ -14,9 +14,10 @@ from mpmlc.diagnostics import Sink
 from mpmlc.library.reader import read_library_decl
 
 if TYPE_CHECKING:
-    from mpmlc.library.types import Library
+    from mpmlc.diagnostics import Span
+    from mpmlc.library.types import Library, Skeleton, SkinnedMesh
 
-__all__ = ["load_library", "read_library_decl"]
+__all__ = ["load_library", "load_model", "read_library_decl"]
 
 
 def load_library(path: Path, sink: Sink) -> Library | None:
@@ -24,3 +25,10 @@ def load_library(path: Path, sink: Sink) -> Library | None:
     from mpmlc.library.load import load_library as _load
 
     return _load(path, sink)
+
+
+def load_model(path: Path, skeleton: Skeleton, sink: Sink, span: Span) -> SkinnedMesh | None:
+    """An entity's model resource as a mesh on `skeleton` (see mpmlc/library/model.py)."""
+    from mpmlc.library.model import load_model_mesh
+
+    return load_model_mesh(path, skeleton, sink, span)

@@ -8,33 +8,18 @@ its arrays meaningless: LP001-LP003, LP010, LP011, LP020, LP041.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
-from mpmlc.library.decl import LibraryDecl, MotionDecl, SampleDecl
+from mpmlc.library.decl import MotionDecl, SampleDecl
 from mpmlc.library.footage import Footage
 from mpmlc.library.reader import read_library_decl
-from mpmlc.library.types import Library, MotionData, Skeleton
+from mpmlc.library.rules import run_rules
+from mpmlc.library.types import Library, LoadedLibrary, MotionData, Skeleton
 from mpmlc.motion import quat
 from mpmlc.motion.blend import SampleTrack
-
-
-@dataclass
-class LoadedLibrary:
-    """Everything read from a library, good or bad, for lint and for load."""
-
-    decl: LibraryDecl
-    skeleton: Skeleton | None
-    footage: dict[tuple[str, str], Footage | None] = field(default_factory=dict)
-    tracks: dict[tuple[str, str], SampleTrack] = field(default_factory=dict)
-
-    def samples(self, motion: MotionDecl) -> list[tuple[SampleDecl, SampleTrack | None,
-                                                       Footage | None]]:
-        return [(s, self.tracks.get((motion.name, s.name)),
-                 self.footage.get((motion.name, s.name))) for s in motion.samples]
 
 
 def resolve(library: Path, relative: str) -> Path | None:
@@ -158,8 +143,6 @@ def load_library(path: Path, sink: Sink) -> Library | None:
     """Read a library with its skeleton and footage into arrays (types.py); None when it
     has errors that make the arrays meaningless (those are reported; run lint-phases for
     the rest)."""
-    from mpmlc.library.lint import run_rules
-
     local = Sink()
     loaded = read_footage(path, local)
     if loaded is not None:

@@ -12,8 +12,8 @@ import math
 import numpy as np
 
 from mpmlc.diagnostics import Sink, codes
-from mpmlc.library.load import LoadedLibrary
 from mpmlc.library.rules_structure import TIME_SLACK
+from mpmlc.library.types import LoadedLibrary
 from mpmlc.motion import quat, sampling
 from mpmlc.motion.blend import SampleTrack
 

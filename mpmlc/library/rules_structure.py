@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from mpmlc.diagnostics import Sink, codes
-from mpmlc.library.load import LoadedLibrary
+from mpmlc.library.types import LoadedLibrary
 
 TIME_SLACK = 1e-3  # seconds
 SHORT_PHASE = 1.0 / 60.0  # seconds: one frame at 60 fps

@@ -7,12 +7,13 @@ the skeleton (joints a footage does not animate keep their rest rotation).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from mpmlc.library.decl import LibraryDecl, MotionDecl
+from mpmlc.library.decl import LibraryDecl, MotionDecl, SampleDecl
+from mpmlc.library.footage import Footage
 from mpmlc.motion.blend import SampleTrack
 from mpmlc.motion.shepard import shepard_weights
 
@@ -108,3 +109,18 @@ class Library:
     @property
     def transition_rate(self) -> float:
         return self.decl.transition_rate
+
+
+@dataclass
+class LoadedLibrary:
+    """Everything read from a library, good or bad, for lint and for load."""
+
+    decl: LibraryDecl
+    skeleton: Skeleton | None
+    footage: dict[tuple[str, str], Footage | None] = field(default_factory=dict)
+    tracks: dict[tuple[str, str], SampleTrack] = field(default_factory=dict)
+
+    def samples(self, motion: MotionDecl) -> list[tuple[SampleDecl, SampleTrack | None,
+                                                       Footage | None]]:
+        return [(s, self.tracks.get((motion.name, s.name)),
+                 self.footage.get((motion.name, s.name))) for s in motion.samples]

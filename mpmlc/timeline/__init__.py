@@ -11,16 +11,17 @@ the bit. Returns None when an error makes the timeline meaningless (T300-T302, T
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document
-from mpmlc.library.types import Library
+from mpmlc.library.types import Library, SkinnedMesh
 from mpmlc.timeline.types import Caption, EntityTrack, StateCurve, Timeline, TraceEvent
 
 if TYPE_CHECKING:
-    from mpmlc.pipeline import TimelineOptions
+    from mpmlc.timeline.options import TimelineOptions
 
 __all__ = [
     "Caption",
@@ -78,8 +79,10 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
 
 
 def build_timeline(document: Document, libraries: dict[Path, Library],
-                   options: TimelineOptions, sink: Sink) -> Timeline | None:
-    """Simulate `document` with the outside `options.events`; None on a timeline error."""
+                   options: TimelineOptions, sink: Sink,
+                   models: Mapping[str, SkinnedMesh] | None = None) -> Timeline | None:
+    """Simulate `document` with the outside `options.events`; None on a timeline error.
+    `models`: entity name -> its model resource's mesh (library/model.py), for bake."""
     from mpmlc.timeline.passes import plan
 
     declared = {p.name for p in document.perceptions}
@@ -103,9 +106,10 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
         if body is None:
             continue
         curves = scheduler.stores[entity.name].curves()
-        tracks.append(EntityTrack(entity, body.library, body.segments(duration, curves), curves))
+        tracks.append(EntityTrack(entity, body.library, body.segments(duration, curves), curves,
+                                  (models or {}).get(entity.name)))
     animated = {t.entity.name for t in tracks}
     static = tuple(e for e in document.entities if e.name not in animated)
     trace = tuple(sorted(scheduler.events, key=lambda e: e.time))
     captions = tuple(sorted(scheduler.captions, key=lambda c: c.start))
-    return Timeline(duration, tuple(tracks), trace, captions, static)
+    return Timeline(duration, tuple(tracks), trace, captions, static, document.secrets)

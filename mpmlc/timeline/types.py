@@ -17,7 +17,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from mpmlc.front.model import Entity
-from mpmlc.library.types import Library
+from mpmlc.library.types import Library, SkinnedMesh
 
 
 class Segment(Protocol):
@@ -123,6 +123,7 @@ class EntityTrack:
     library: Library
     segments: tuple[Segment, ...]
     state: dict[str, StateCurve]
+    model_mesh: SkinnedMesh | None = None  # the model resource's, when the skeleton has none
 
 
 @dataclass(frozen=True)
@@ -132,6 +133,7 @@ class Timeline:
     events: tuple[TraceEvent, ...]
     captions: tuple[Caption, ...]
     static_entities: tuple[Entity, ...] = ()
+    secrets: frozenset[str] = frozenset()  # the document's: masked in every output
 
     def trace_json(self) -> list[dict[str, Any]]:
         return [e.to_json() for e in self.events]

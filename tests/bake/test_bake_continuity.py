@@ -27,8 +27,8 @@ import pytest
 from bake_readback import junction_jumps, junction_step_jump, key_velocity_changes, read_bake
 
 from mpmlc.bake import bake_timeline
+from mpmlc.bake.options import BakeOptions
 from mpmlc.diagnostics import Sink
-from mpmlc.pipeline import BakeOptions
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "e2e"))
 

@@ -16,9 +16,9 @@ from mpmlc.bake import bake_timeline
 from mpmlc.bake.evaluate import evaluate_timeline
 from mpmlc.bake.figure import capsule_figure, rest_world
 from mpmlc.bake.keys import reduce_rotation_keys, reduce_translation_keys
+from mpmlc.bake.options import BakeOptions
 from mpmlc.diagnostics import Sink
 from mpmlc.motion import quat
-from mpmlc.pipeline import BakeOptions
 
 
 def _bake(tmp_path: Path, name: str = "out.glb", **kw: object) -> tuple[Path, Sink]:
@@ -171,7 +171,7 @@ def test_interrupt_leaves_the_old_output_and_no_temporary(tmp_path: Path,
     def boom(*args: object, **kw: object) -> None:
         raise KeyboardInterrupt
 
-    import mpmlc.bake.atomic as atomic
+    import mpmlc.atomic as atomic
     monkeypatch.setattr(atomic.os, "fsync", boom)
     with pytest.raises(KeyboardInterrupt):
         bake_timeline(S.timeline(1.0), BakeOptions(out), Sink())

@@ -5,8 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from mpmlc.bake.options import BakeOptions
 from mpmlc.diagnostics import Sink
-from mpmlc.pipeline import BakeOptions, FrontOptions, bake
+from mpmlc.front.options import FrontOptions
+from mpmlc.pipeline import bake
 
 DOC = """<?xml version="1.0" encoding="UTF-8"?>
 <MPML3D version="1.0">

@@ -70,15 +70,15 @@ def median_cli(repeat: int, *args: str) -> tuple[float, float, float]:
 def stages(path: Path, out: Path) -> dict[str, float]:
     """Seconds per stage of one in-process bake, and the work done."""
     from mpmlc import __version__
-    from mpmlc.bake.atomic import write_all
+    from mpmlc.atomic import write_all
     from mpmlc.bake.evaluate import evaluate_timeline
     from mpmlc.bake.gltf_pack import pack, to_glb
     from mpmlc.bake.gltf_writer import build_scene
     from mpmlc.diagnostics import Sink
     from mpmlc.front import load_document
     from mpmlc.library import load_library
-    from mpmlc.pipeline import TimelineOptions
     from mpmlc.timeline import build_timeline
+    from mpmlc.timeline.options import TimelineOptions
 
     sink = Sink()
     clock = time.perf_counter
@@ -158,13 +158,15 @@ def bench_reference(tmp: Path, frames: int) -> None:
     from mpmlc import pipeline
     from mpmlc.bake.evaluate import evaluate_track, frame_times
     from mpmlc.diagnostics import Sink
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.timeline.options import TimelineOptions
     from tests.reference import evaluator
 
     path = tmp / "presentation_10min.mpml"
     if not path.exists():
         write(path, long_presentation(10))
     sink = Sink()
-    timeline = pipeline.simulate(path, pipeline.FrontOptions(), pipeline.TimelineOptions(),
+    timeline = pipeline.simulate(path, FrontOptions(), TimelineOptions(),
                                  sink)
     assert timeline is not None
     track = timeline.tracks[0]

@@ -90,8 +90,11 @@ SAMPLE_NAMES = sorted(p.stem for p in SAMPLES.glob("*.mpml"))
 
 def bake_sample(name: str, out: Path, fps: float = 30.0, tolerance: float = 0.0,
                 events: tuple[tuple[str, float], ...] = (), secondary: bool = True) -> Bake:
+    from mpmlc.bake.options import BakeOptions
     from mpmlc.diagnostics import Sink
-    from mpmlc.pipeline import BakeOptions, FrontOptions, TimelineOptions, bake
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import bake
+    from mpmlc.timeline.options import TimelineOptions
 
     sink = Sink()
     options = BakeOptions(out, fps=fps, tolerance=tolerance, secondary=secondary,
@@ -127,8 +130,8 @@ def get_bake(variant: str, folder: Path) -> Bake:
         import bake_synthetic
 
         from mpmlc.bake import bake_timeline
+        from mpmlc.bake.options import BakeOptions
         from mpmlc.diagnostics import Sink
-        from mpmlc.pipeline import BakeOptions
 
         timeline = bake_synthetic.timeline(3.0, two=True)
         out = folder / "synthetic.glb"

@@ -82,8 +82,10 @@ def plot(glb: str, trace: list[dict], out: str) -> None:
 def main() -> None:
     from pathlib import Path
 
+    from mpmlc.bake.options import BakeOptions
     from mpmlc.diagnostics import Sink
-    from mpmlc.pipeline import BakeOptions, FrontOptions, bake
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import bake
 
     out = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else
                           os.path.join(REPO, "docs", "images", "bake"))

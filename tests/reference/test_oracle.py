@@ -12,6 +12,8 @@ import pytest
 from mpmlc import pipeline
 from mpmlc.bake.evaluate import evaluate_track
 from mpmlc.diagnostics import Sink
+from mpmlc.front.options import FrontOptions
+from mpmlc.timeline.options import TimelineOptions
 from mpmlc.timeline.types import Timeline
 from tests.reference import evaluator
 
@@ -22,8 +24,8 @@ TOLERANCE = 1e-9
 
 def _timeline(path: Path, events: tuple[tuple[str, float], ...] = ()) -> Timeline:
     sink = Sink()
-    timeline = pipeline.simulate(path, pipeline.FrontOptions(),
-                                 pipeline.TimelineOptions(events=events), sink)
+    timeline = pipeline.simulate(path, FrontOptions(),
+                                 TimelineOptions(events=events), sink)
     assert timeline is not None and not sink.has_errors
     return timeline
 

@@ -18,8 +18,8 @@ import pytest
 
 from mpmlc.diagnostics import Sink
 from mpmlc.front import load_document
-from mpmlc.pipeline import TimelineOptions
 from mpmlc.timeline import Timeline, build_timeline
+from mpmlc.timeline.options import TimelineOptions
 from tests.timeline.synth import synthetic_library
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "timeline"

@@ -15,8 +15,10 @@ import numpy as np
 import pytest
 
 from mpmlc.diagnostics import Sink
+from mpmlc.front.options import FrontOptions
 from mpmlc.motion import quat
-from mpmlc.pipeline import FrontOptions, TimelineOptions, simulate
+from mpmlc.pipeline import simulate
+from mpmlc.timeline.options import TimelineOptions
 from mpmlc.timeline.types import EntityTrack
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples" / "presentations"

@@ -6,8 +6,11 @@ from pathlib import Path
 
 import pytest
 
+from mpmlc.bake.options import BakeOptions
 from mpmlc.diagnostics import Severity, Sink
-from mpmlc.pipeline import BakeOptions, FrontOptions, TimelineOptions, bake, simulate
+from mpmlc.front.options import FrontOptions
+from mpmlc.pipeline import bake, simulate
+from mpmlc.timeline.options import TimelineOptions
 
 SAMPLES = sorted((Path(__file__).resolve().parents[2] / "samples" / "presentations")
                  .glob("*.mpml"))

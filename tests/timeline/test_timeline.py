@@ -10,8 +10,8 @@ import pytest
 
 from mpmlc.diagnostics import Sink
 from mpmlc.motion import quat
-from mpmlc.pipeline import TimelineOptions
 from mpmlc.timeline import Timeline, build_timeline
+from mpmlc.timeline.options import TimelineOptions
 from mpmlc.timeline.segments import GestureSegment
 from tests.timeline.docs import LIB, act, agent, document, param, task
 from tests.timeline.synth import synthetic_library

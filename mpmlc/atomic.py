@@ -1,4 +1,5 @@
-"""Atomic output: each file appears whole or not at all (cli.md).
+"""Atomic output: each file appears whole or not at all (cli.md). The one writer of
+files: bake's outputs and `validate --fix-typography`'s rewrite.
 
 Every output is first written to a temporary file in its own folder (so `os.replace` is
 a rename on one file system), flushed and synced; only when all of them are complete are
@@ -26,6 +27,14 @@ def _mode() -> int:
     return 0o666 & ~mask
 
 
+def _existing_mode(path: Path) -> int:
+    """The permission bits of the file at ``path``, or a new file's when it is gone."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        return _mode()
+
+
 def _temporary(path: Path) -> Path:
     """A fresh hidden name beside ``path`` (created with O_EXCL by the caller)."""
     folder = path.parent if str(path.parent) else Path(".")
@@ -47,8 +56,11 @@ def _signals_deferred() -> Iterator[None]:
         mask(signal.SIG_SETMASK, old)
 
 
-def write_all(files: list[tuple[Path, bytes]]) -> None:
-    """Write every ``(path, data)`` atomically; raises OSError with nothing left behind."""
+def write_all(files: list[tuple[Path, bytes]], keep_mode: bool = False) -> None:
+    """Write every ``(path, data)`` atomically; raises OSError with nothing left behind.
+
+    A new file gets the permissions ``open(path, "w")`` would give; with `keep_mode`, a
+    file that exists keeps its own (a rewrite in place)."""
     staged: list[tuple[str, Path]] = []
     target = files[0][0] if files else Path(".")
     try:
@@ -61,7 +73,7 @@ def write_all(files: list[tuple[Path, bytes]]) -> None:
                 handle.write(data)
                 handle.flush()
                 os.fsync(handle.fileno())
-            os.chmod(temp, _mode())
+            os.chmod(temp, _existing_mode(path) if keep_mode else _mode())
         with _signals_deferred():
             while staged:
                 temp, path = staged[0]
