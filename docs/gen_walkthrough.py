@@ -80,7 +80,8 @@ def walkthrough() -> str:
     out.append("`mpmlc.front.load_document(path, sink)` reads the bytes safely (`xmlsafe`), "
                "parses them with lxml, checks them against `schema/mpml3d.xsd`, builds the "
                "frozen model (`build`), parses each action's call text (`calls`), checks "
-               "names, calls and bindings (`checks`) and resolves resources (`resolve`). "
+               "names, calls and bindings (`checks`, which binds each call once into its "
+               "typed action node, `nodes`) and resolves resources (`resolve`). "
                f"It returns a `Document` and puts {len(sink.diagnostics)} diagnostics in "
                "the sink. A few of its fields:\n")
     library_path = entity.library_path
@@ -103,6 +104,10 @@ def walkthrough() -> str:
         args = ", ".join(repr(a.value) for a in call.args)
         out.append(f"Action (line {action.span.line}, col {call.span.column})"
                    f" = Call(receiver={call.receiver!r}, verb={call.verb!r}, args=({args},))")
+        node = action.node
+        assert node is not None
+        fields = ", ".join(f"{k}={v!r}" for k, v in node.__dict__.items() if k != "span")
+        out.append(f"  .node = {type(node).__name__}({fields})")
     out.append("```\n")
 
     # 2. library
@@ -140,10 +145,12 @@ def walkthrough() -> str:
     track = timeline.tracks[0]
     out.append("### 3. timeline: `Document` + `Library` to `Timeline`\n")
     out.append("`mpmlc.timeline.build_timeline(document, libraries, options, sink)` runs the "
-               "reactive schedule (`scheduler`: tasks, priorities, perceptions; `clock`: "
-               "sync references; `speech`: word times; `state`: ramps and bindings; "
-               "`body`: what each body does, as segments). Its output describes what "
-               "happens when, not poses.\n")
+               "reactive schedule (`scheduler`: the event loop, tasks, priorities, "
+               "perceptions; `runs`, `sync`: actions and their start references; `verbs`: "
+               "what each action node does; `align`, `passes`: aligned gestures; `clock`: "
+               "a gesture's normalised time; `speech`: word times; `state`: ramps and "
+               "bindings; `body`: what each body does, as segments). Its output describes "
+               "what happens when, not poses.\n")
     out.append("```text")
     out.append(f"Timeline.duration = {timeline.duration:.4f} s, {len(timeline.events)} trace "
                f"events, {len(timeline.captions)} caption(s)")
@@ -250,53 +257,108 @@ tuples; numpy arrays between timeline, motion and bake, with shapes and dtypes i
 docstrings). The design notes it follows are in the repository's `DESIGN.md`
 (sqlglot, Jinja2, mypy, glTF-Blender-IO as models).
 
-## The stages (`mpmlc/pipeline.py`)
+## The stages and their data (`mpmlc/pipeline.py`)
 
-`pipeline.py` states the order once; `cli.py` builds the options and calls it:
+`pipeline.py` states the order once; `cli.py` builds each stage's options and calls it:
 
 ```
- .mpml --front--> Document --library--> Library per entity (one per library file)
-       --timeline--> Timeline --bake (evaluate with motion, write)--> .glb/.gltf, trace, captions
+            front                 library                     timeline
+ .mpml ──────────────▶ Document ──────────────▶ Library ──────────────────▶ Timeline
+  (xmlsafe, schema,    (frozen model;          (per library file:          (per entity:
+   build, calls,        each Action's call      skeleton, mesh, motions     segments, state
+   checks, resolve)     bound once into an      as arrays; an entity's      curves, model mesh;
+                        ActionNode)             model mesh, if BVH)         trace, captions)
+                                                                                  │ bake
+                                              .glb/.gltf, trace, captions ◀───────┘
+                                              (evaluate: poses per frame with motion;
+                                               gltf_writer + gltf_pack; atomic write)
 ```
 
-| function | stages it runs | returns |
+| stage | entry point | takes | returns | options |
+|---|---|---|---|---|
+| front | `front.load_document(path, sink, ...)` | a file | `front.model.Document` (actions carry `front.nodes` nodes) | `front.options.FrontOptions` |
+| library | `library.load_library(path, sink)`, `library.load_model(path, skeleton, sink, span)` | a library file; an entity's model resource | `library.types.Library`; a `SkinnedMesh` | none |
+| timeline | `timeline.build_timeline(document, libraries, options, sink, models)` | `Document`, libraries, model meshes | `timeline.types.Timeline` | `timeline.options.TimelineOptions` |
+| bake | `bake.bake_timeline(timeline, options, sink, progress)` | `Timeline` | the written files | `bake.options.BakeOptions` |
+
+| `pipeline` function | stages it runs | returns |
 |---|---|---|
 | `validate(path, FrontOptions, sink)` | front | `Document` or None |
-| `simulate(path, FrontOptions, TimelineOptions, sink)` | front, library (each distinct library once), timeline | `Timeline` or None |
+| `simulate(path, FrontOptions, TimelineOptions, sink)` | front, library (each distinct library once, then the model resources), timeline | `Timeline` or None |
 | `bake(path, FrontOptions, BakeOptions, sink, progress)` | simulate, then bake | the `Timeline` once the files are written |
 | `lint(paths, sink)` | the library's lint rules | nothing (diagnostics in the sink) |
 
 Every stage reports problems as `Diagnostic` values in a `Sink` passed to it and returns
 None when going on would be pointless; only `cli.py` renders diagnostics (text, json,
-sarif), prints and exits. Options are frozen dataclasses (`FrontOptions`,
-`TimelineOptions`, `BakeOptions`), never dictionaries or globals. Heavy imports (numpy,
-pygltflib) happen inside the functions that need them, so `mpmlc validate` starts fast.
+sarif), prints and exits. Options are frozen dataclasses, one per stage, in the stage's
+own `options.py`; never dictionaries or globals. The document's password-like values
+travel as `Document.secrets` and `Timeline.secrets` and are masked in every output (the
+sink's redaction set masks diagnostics). Heavy imports (numpy, pygltflib) happen inside
+the functions that need them, so `mpmlc validate` starts fast.
+
+Inside the timeline stage, `scheduler.py` runs the event loop and the tasks, and its rooms
+are: `runs.py` (task and action runs, `Literal` statuses changed by explicit calls),
+`sync.py` (start references), `verbs.py` (what each verb does: a `match` on the action
+node), `align.py` and `passes.py` (aligned gestures, planned in passes), `body.py`
+(gestures, interruptions, transitions as segments), `clock.py`, `speech.py`, `state.py`.
+
+## Extending mpmlc: where things go
+
+- **A verb.** A frozen node class in `front/nodes.py` (with `verb: ClassVar[str]` and its
+  typed fields) added to `ActionNode`; its parameters in `front/checks.py`'s
+  `SIGNATURES` and its binding in `_node`; one `case` in `timeline/verbs.py`'s
+  `start_action` (and in `finish` if its end leaves something behind, as speech leaves
+  captions). The `match` ends in `assert_never`, so mypy fails until the new node has
+  its case.
+- **A diagnostic code.** One line in its group in `diagnostics/codes.py`,
+  `NAME: Final = _code("S2xx", "slug", ERROR, "summary")`, named after its slug; use it as
+  `sink.error(codes.NAME, ...)`; document it in `docs/diagnostics.md` (a test checks).
+  A misspelt name fails at import and in mypy; `Sink.add` refuses a plain string.
+- **A bone-map rule** (how a joint of a footage or model is matched to the library's
+  skeleton). The library stage owns the names: footage is fitted to the skeleton in
+  `library/load.py` (`fit`, by joint name) and a model mesh is rebound in
+  `library/model.py` (by joint name). A rule goes there, applied before fitting, so the
+  timeline and bake only ever see skeleton indices.
+- **An output format.** A writer in `bake/` that turns the `Timeline` (and the baked
+  poses) into bytes, like `bake/captions.py` or `bake/trace.py`; a field in
+  `bake/options.py`'s `BakeOptions` and its option in `cli.py`; one line in
+  `bake.render_outputs`, so the file is written with the others by `mpmlc/atomic.py`
+  (whole or not at all) and masked like them.
+- **A CLI option.** In `cli.py` only; it becomes a field of its stage's options.
 
 ## The layering rules
 
 `tests/test_architecture.py` checks them on the source, by reading every module's imports:
 
+- No import cycles: the graph of runtime imports (late imports inside functions
+  included, `if TYPE_CHECKING:` ones not) has no cycle.
 - `mpmlc/motion/` imports numpy, the standard library's `dataclasses`, `typing`,
   `collections`, `math`, `functools`, `itertools`, and itself only: the mathematics
   knows nothing of XML, glTF, files or the CLI.
 - Only `mpmlc/cli.py` imports click or rich.
-- `mpmlc/bake/` never imports lxml or xmlschema, and of the front end only the model
-  types (`mpmlc.front.model`): the glTF writer works from the `Timeline`.
+- `mpmlc/bake/` never imports lxml or xmlschema, of the front end only the model types
+  (`mpmlc.front.model`), and no reader (xmlsafe, the library readers, the model loader):
+  it writes what the earlier stages read.
 
 And, from `docs/HELPERS.md`: `mpmlc validate` does not import numpy or pygltflib; every
-diagnostic code is registered in `mpmlc/diagnostics/codes.py` (a `Sink` refuses unknown
-codes).
+diagnostic code is a named constant in `mpmlc/diagnostics/codes.py`. `.ci/run` runs
+`ruff check mpmlc tests` (the rule selection in `pyproject.toml`) and `mypy` (strict)
+before the tests; both must report nothing.
 
 ## Where the layout differs from DESIGN.md's suggestion
 
 - `mpmlc/xmlsafe.py` (top level, not in `front/`): the safe XML reader (no entities, no
   DTD, no network, bounded size) is shared by the front end and the library reader.
+- `mpmlc/atomic.py` (top level): the one writer of files, shared by bake and
+  `validate --fix-typography`.
 - `mpmlc/paths.py`: where the shipped schemas and bundled resources are, inside the wheel.
 - `mpmlc/resources/girl/`: the bundled character, so that `resourcePath="girl"` works in
   an installed mpmlc with no repository at hand (`samples/characters/girl/` holds the
   script that authors it).
 - Motion evaluation is called from `bake/evaluate.py` (the timeline only describes
-  segments; each segment's `evaluate(times)` calls into `motion`).
+  segments; each segment's `evaluate(times)` calls into `motion`). The Shepard weights
+  and blended phase boundaries of a motion are `MotionData.weights` and
+  `MotionData.blended_boundaries` (`library/types.py`), used by the timeline and bake.
 
 ## Packages and modules
 

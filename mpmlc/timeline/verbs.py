@@ -13,7 +13,7 @@ Adding a verb: its node in `front/nodes.py` (bound in `front/checks.py`) and one
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, assert_never
 
 import numpy as np
 
@@ -102,6 +102,8 @@ def start_action(s: Scheduler, a: ActionRun, t: float) -> None:
             s.trace(t, who, "start", r.task.name, a.label, verb=node.verb)
             s.fire(node.perception, t, f"{r.task.name}:{a.label}", who)
             finish(s, a, t)
+        case _:  # mypy fails here when a node class has no case above
+            assert_never(node)
 
 
 def _end_after(s: Scheduler, a: ActionRun, t: float, seconds: float) -> None:
