@@ -16,10 +16,10 @@ from collections.abc import Collection
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 
 if TYPE_CHECKING:
-    from mpmlc.pipeline import BakeOptions, Progress
+    from mpmlc.bake.options import BakeOptions, Progress
     from mpmlc.timeline.types import Timeline
 
 MAX_FPS = 240.0
@@ -28,19 +28,22 @@ MAX_FPS = 240.0
 MAX_JOINT_FRAMES = 50_000_000
 
 
-def _check_options(options: "BakeOptions", sink: Sink) -> bool:
+def _check_options(options: BakeOptions, sink: Sink) -> bool:
     span = Span(str(options.output))
     if options.output.suffix.lower() not in (".glb", ".gltf"):
-        sink.error("G501", f"'{options.output}' must end in .glb or .gltf", span)
+        sink.error(codes.BAD_OUTPUT_NAME, f"'{options.output}' must end in .glb or .gltf", span)
         return False
     if options.audio is not None and options.audio.suffix.lower() != ".wav":
-        sink.error("G505", f"'{options.audio}' must end in .wav", Span(str(options.audio)))
+        sink.error(codes.BAD_AUDIO_NAME, f"'{options.audio}' must end in .wav",
+                   Span(str(options.audio)))
         return False
     if not (math.isfinite(options.fps) and 0.0 < options.fps <= MAX_FPS):
-        sink.error("G503", f"--fps must be above 0 and at most {MAX_FPS:g}, not {options.fps}")
+        sink.error(codes.BAD_OPTION,
+                   f"--fps must be above 0 and at most {MAX_FPS:g}, not {options.fps}")
         return False
     if not (math.isfinite(options.tolerance) and 0.0 <= options.tolerance <= 0.5):
-        sink.error("G503", f"--tolerance must be between 0 and 0.5 rad, not {options.tolerance}")
+        sink.error(codes.BAD_OPTION,
+                   f"--tolerance must be between 0 and 0.5 rad, not {options.tolerance}")
         return False
     return True
 
@@ -62,8 +65,8 @@ def _mask_gltf(gltf: Any, secrets: Collection[str]) -> None:
         gltf.extras = mask_all(gltf.extras, secrets)
 
 
-def render_outputs(timeline: "Timeline", options: "BakeOptions",
-                   progress: "Progress | None" = None,
+def render_outputs(timeline: Timeline, options: BakeOptions,
+                   progress: Progress | None = None,
                    secrets: Collection[str] = ()) -> list[tuple[Path, bytes]]:
     """Every output file's bytes, in memory: [(path, data), ...], glTF first; the values
     in ``secrets`` (password-like properties) are masked in all of them."""
@@ -101,26 +104,27 @@ def render_outputs(timeline: "Timeline", options: "BakeOptions",
     return files
 
 
-def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
-                  progress: "Progress | None" = None) -> bool:
+def bake_timeline(timeline: Timeline, options: BakeOptions, sink: Sink,
+                  progress: Progress | None = None) -> bool:
     """Write the glTF (and the trace and captions when asked) atomically.
 
     Returns True when every output was written; otherwise diagnostics are in ``sink``
     and no output file was created or changed.
     """
-    from mpmlc.bake.atomic import write_all
+    from mpmlc.atomic import write_all
     from mpmlc.bake.audio import audio_path
 
     if not _check_options(options, sink):
         return False
     if not timeline.tracks:
-        sink.error("G502", "nothing to bake: no human entity with a skeleton to animate",
+        sink.error(codes.NOTHING_TO_BAKE,
+                   "nothing to bake: no human entity with a skeleton to animate",
                    hint="give an entity type=\"human\" and a model or motions resource")
         return False
     joints = sum(len(track.library.skeleton.names) for track in timeline.tracks)
     joint_frames = (math.floor(timeline.duration * options.fps) + 2) * joints
     if joint_frames > MAX_JOINT_FRAMES:
-        sink.error("G504", f"the bake would hold {joint_frames:.3g} joint-frames "
+        sink.error(codes.BAKE_TOO_LARGE, f"the bake would hold {joint_frames:.3g} joint-frames "
                    f"({timeline.duration:.0f} s at {options.fps:g} fps, {joints} joints), "
                    f"above the limit of {MAX_JOINT_FRAMES:.0e}",
                    hint="lower --fps, or bake a shorter presentation")
@@ -130,22 +134,24 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
     speaking = {u.entity for u in timeline.utterances if u.audio is not None}
     for track in timeline.tracks:
         if track.entity.name in speaking and lip_sync(track) is None:
-            sink.note("G506", f"{track.entity.name} speaks but its character has neither "
-                      "mouth morph targets nor a jaw bone: no lip sync", track.entity.span,
+            sink.note(codes.NO_MOUTH, f"{track.entity.name} speaks but its character has "
+                      "neither mouth morph targets nor a jaw bone: no lip sync",
+                      track.entity.span,
                       hint="name morph targets after the visemes aa, ih, ou, ee, oh, closed "
                       "(docs/speech.md), or give the skeleton a jaw joint")
-    files = render_outputs(timeline, options, progress, frozenset(sink.redact))
+    files = render_outputs(timeline, options, progress, timeline.secrets)
     try:
         write_all(files)
     except OSError as exc:
         reason = exc.strerror or exc.__class__.__name__
         target = Path(exc.filename) if exc.filename else options.output
-        sink.error("G500", f"cannot write '{target}': {reason}", Span(str(options.output)))
+        sink.error(codes.OUTPUT_UNWRITABLE,
+                   f"cannot write '{target}': {reason}", Span(str(options.output)))
         return False
     wav = audio_path(timeline, options)
     if wav is not None:
-        sink.note("G507", f"wrote the audio track '{wav}' ({timeline.duration:.2f} s, "
-                  f"{timeline.synthesiser})", Span(str(wav)))
+        sink.note(codes.AUDIO_WRITTEN, f"wrote the audio track '{wav}' "
+                  f"({timeline.duration:.2f} s, {timeline.synthesiser})", Span(str(wav)))
     if progress is not None:
         progress(1.0)
     return True

@@ -16,7 +16,7 @@ from mpmlc.speech.mixer import mix, wav_bytes
 from mpmlc.timeline.types import Timeline
 
 if TYPE_CHECKING:
-    from mpmlc.pipeline import BakeOptions
+    from mpmlc.bake.options import BakeOptions
 
 
 def audio_track(timeline: Timeline) -> tuple[np.ndarray, int] | None:

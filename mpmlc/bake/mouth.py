@@ -34,7 +34,7 @@ def phonemes(timeline: Timeline, entity: str) -> list[tuple[str, float, float]]:
         if spoken.entity != entity or audio is None:
             continue
         starts = [spoken.start + p.sample / audio.rate for p in audio.phonemes]
-        ends = starts[1:] + [spoken.start + audio.duration]
+        ends = [*starts[1:], spoken.start + audio.duration]
         for p, start, end in zip(audio.phonemes, starts, ends):
             end = min(end, spoken.end)
             if start < end:

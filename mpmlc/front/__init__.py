@@ -10,12 +10,11 @@ One public function, `load_document`. It imports neither numpy nor pygltflib, so
 from __future__ import annotations
 
 import gc
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.atomic import write_all
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.front.build import Builder, ReadLibrary
 from mpmlc.front.locate import Locator
 from mpmlc.front.model import Document
@@ -36,10 +35,10 @@ def _default_reader() -> ReadLibrary | None:
 def _read(path: Path, sink: Sink) -> tuple[bytes, str] | None:
     from mpmlc.xmlsafe import check_encoding, read_bytes
 
-    data = read_bytes(path, sink, "X103")
+    data = read_bytes(path, sink, codes.NOT_WELL_FORMED)
     if data is None:
         return None
-    text = check_encoding(data, str(path), sink, "X103")
+    text = check_encoding(data, str(path), sink, codes.NOT_WELL_FORMED)
     if text is None:
         return None
     return data, text
@@ -74,7 +73,7 @@ def _reword(d: Any) -> Any:
     import re
     from dataclasses import replace
 
-    if d.code != "X103":
+    if d.code != codes.NOT_WELL_FORMED:
         return d
     prefix = "the XML is not well-formed: "
     detail = d.message[len(prefix):] if d.message.startswith(prefix) else d.message
@@ -91,10 +90,10 @@ def _parse(text: str, file: str, sink: Sink) -> Any:
     from mpmlc.xmlsafe import parse
 
     scratch = Sink()
-    root = parse(text.encode("utf-8"), file, scratch, "X103")
+    root = parse(text.encode("utf-8"), file, scratch, codes.NOT_WELL_FORMED)
     if root is not None:
         return root
-    if not any(d.code == "X103" for d in scratch.diagnostics):
+    if not any(d.code == codes.NOT_WELL_FORMED for d in scratch.diagnostics):
         sink.extend(scratch.diagnostics)
         return None
     spots = [s for s in markup_spots(text) if not s.silent]
@@ -111,12 +110,13 @@ def _parse(text: str, file: str, sink: Sink) -> Any:
             message = (f"typographic dash {describe(spot.char)} in a comment delimiter; a "
                        "comment is written <!-- ... -->")
             hint = "write two ASCII hyphens -- (or run mpmlc validate --fix-typography)"
-        sink.error("X104", message, source.span(spot.start, spot.end), hint)
+        sink.error(codes.TYPOGRAPHIC_MARKUP, message, source.span(spot.start, spot.end), hint)
     fixed = apply(text, [(s.start, s.end, s.replacement) for s in markup_spots(text)])
     again = Sink()
-    if parse(fixed.encode("utf-8"), file, again, "X103") is None:
+    if parse(fixed.encode("utf-8"), file, again, codes.NOT_WELL_FORMED) is None:
         # something else is wrong as well: say so, once
-        sink.extend([_reword(d) for d in again.diagnostics if d.code != "X104"][:1])
+        others = [d for d in again.diagnostics if d.code != codes.TYPOGRAPHIC_MARKUP]
+        sink.extend([_reword(d) for d in others][:1])
     return None
 
 
@@ -145,28 +145,6 @@ def _roots(path: Path, resource_dirs: tuple[Path, ...] | list[Path]) -> tuple[Pa
     return (folder, *(Path(d) for d in resource_dirs), bundled_resources())
 
 
-def _write_atomically(path: Path, text: str, bom: bool) -> None:
-    """Temp file in the same folder, then os.replace: the file is whole or untouched."""
-    data = (b"\xef\xbb\xbf" if bom else b"") + text.encode("utf-8")
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as out:
-            out.write(data)
-            out.flush()
-            os.fsync(out.fileno())
-        try:
-            os.chmod(temp, path.stat().st_mode & 0o7777)
-        except OSError:
-            pass
-        os.replace(temp, path)
-    except BaseException:
-        try:
-            os.unlink(temp)
-        except OSError:
-            pass
-        raise
-
-
 def rewrite_typography(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] = (),
                    read_library: ReadLibrary | None = None) -> int:
     """Rewrite typographic quotes and dashes in markup and around action strings to ASCII,
@@ -187,12 +165,15 @@ def rewrite_typography(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] =
         text = apply(text, builder.fixes)
     if count:
         try:
-            _write_atomically(path, text, data.startswith(b"\xef\xbb\xbf"))
+            bom = b"\xef\xbb\xbf" if data.startswith(b"\xef\xbb\xbf") else b""
+            write_all([(path, bom + text.encode("utf-8"))], keep_mode=True)
         except OSError as exc:
-            sink.error("X100", f"cannot rewrite the file: {exc.strerror or type(exc).__name__}",
+            sink.error(codes.UNREADABLE_FILE,
+                       f"cannot rewrite the file: {exc.strerror or type(exc).__name__}",
                        Span(str(path)))
             return 0
-        sink.note("X107", f"rewrote {count} typographic character{'s' * (count != 1)} to "
+        sink.note(codes.TYPOGRAPHY_FIXED,
+                  f"rewrote {count} typographic character{'s' * (count != 1)} to "
                   "ASCII", Span(str(path)))
     return count
 

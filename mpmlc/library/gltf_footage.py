@@ -29,9 +29,8 @@ from urllib.parse import unquote
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
-from mpmlc.library.footage import (Footage, check_finite, check_unit, find_flips,
-                                   read_regular_file)
+from mpmlc.diagnostics import Sink, Span, codes
+from mpmlc.library.footage import Footage, check_finite, check_unit, find_flips, read_regular_file
 from mpmlc.motion import quat, sampling
 
 MAX_BYTES = 512 * 1024 * 1024
@@ -40,8 +39,9 @@ MAX_GRID = 2_000_000  # keys on one animation's grid: far above real footage
 _GLB_MAGIC = b"glTF"
 _JSON_CHUNK = 0x4E4F534A
 _BIN_CHUNK = 0x004E4942
-_COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16,
-               5125: np.uint32, 5126: np.float32}
+_COMPONENTS: dict[int, type[np.integer[Any]] | type[np.float32]] = {
+    5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16,
+    5125: np.uint32, 5126: np.float32}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 
 
@@ -112,10 +112,12 @@ def open_gltf(path: Path, sink: Sink, span: Span, label: str | None = None) -> G
     try:
         return _open(path)
     except GltfError as exc:
-        sink.error("LP002", f"{label}: {exc}", span, hint="re-export the glTF; the Khronos "
+        sink.error(codes.FOOTAGE_UNREADABLE,
+                   f"{label}: {exc}", span, hint="re-export the glTF; the Khronos "
                    "glTF-Validator shows what is wrong with it")
     except OSError as exc:
-        sink.error("LP002", f"{label}: cannot read the footage ({exc.strerror or exc})", span,
+        sink.error(codes.FOOTAGE_UNREADABLE,
+                   f"{label}: cannot read the footage ({exc.strerror or exc})", span,
                    hint="check the footage path, relative to the library file")
     return None
 
@@ -188,7 +190,7 @@ def read_accessor(gf: GltfFile, index: Any, what: str) -> np.ndarray:
         out = out.copy()
         _apply_sparse(gf, acc, index, out, dtype, width, what)
     if acc.normalized and dtype is not np.float32:
-        info = np.iinfo(dtype)
+        info = np.iinfo(dtype)  # type: ignore[type-var]  # an integer type here
         out = np.maximum(out / info.max, -1.0)
     return out
 
@@ -230,8 +232,10 @@ def _view_values(gf: GltfFile, acc: Any, index: int, dtype: Any, width: int, cou
     raw = np.frombuffer(data, dtype=np.uint8, count=needed - offset, offset=offset)
     rows = np.lib.stride_tricks.as_strided(raw, shape=(count, element), strides=(stride, 1))
     values = np.ascontiguousarray(rows).view(np.dtype(dtype).newbyteorder("<"))
-    with np.errstate(invalid="ignore"):  # a signalling NaN warns on the cast; callers
-        return values.reshape(count, width).astype(np.float64)  # check finiteness (LP041)
+    # a signalling NaN warns on the cast; callers check finiteness (LP041)
+    with np.errstate(invalid="ignore"):
+        result: np.ndarray = values.reshape(count, width).astype(np.float64)
+        return result
 
 
 def _apply_sparse(gf: GltfFile, acc: Any, index: int, out: np.ndarray, dtype: Any, width: int,
@@ -361,22 +365,22 @@ def gltf_footage(gf: GltfFile, animation: str | None, sink: Sink, span: Span,
     label = label or gf.path.name
     names = animation_names(gf)
     if not names:
-        sink.error("LP002", f"{label}: the file has no animation", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: the file has no animation", span,
                    hint="export the action as a glTF animation")
         return None
     index = 0 if animation is None else (names.index(animation) if animation in names else -1)
     if index < 0:
-        sink.error("LP002", f"{label}: no animation named '{animation}' (it has: "
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: no animation named '{animation}' (it has: "
                    f"{', '.join(names[:20])})", span, hint="set animation= to one of these")
         return None
     where = f"{label}#{names[index]}"
     try:
         return _footage(gf, index, sink, span, where)
     except GltfError as exc:
-        sink.error("LP002", f"{where}: {exc}", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{where}: {exc}", span,
                    hint="re-export the glTF; the Khronos glTF-Validator shows what is wrong")
     except _Values as exc:
-        sink.error("LP041", f"{where}: {exc}", span,
+        sink.error(codes.BAD_VALUES, f"{where}: {exc}", span,
                    hint="re-export the footage; every key must be a finite number")
     return None
 

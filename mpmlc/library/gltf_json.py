@@ -22,7 +22,7 @@ class _Unsure(Exception):
     """The value is not exactly of its field's type: leave it to pygltflib."""
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _fields(cls: type) -> dict[str, Any]:
     hints = typing.get_type_hints(cls)
     return {f.name: hints[f.name] for f in dataclasses.fields(cls) if f.init}
@@ -71,7 +71,7 @@ def _object(cls: Any, value: Any) -> Any:
     if type(value) is not dict:
         raise _Unsure
     fields = _fields(cls)
-    kwargs = {}
+    kwargs: dict[str, Any] = {}
     for key, item in value.items():
         if key not in fields:
             raise _Unsure

@@ -17,7 +17,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document, Entity
 from mpmlc.speech.espeak import DEFAULT_LIBRARY, MAX_RATE, MIN_RATE
 from mpmlc.speech.estimate import SpeechTiming, word_timings
@@ -119,8 +119,9 @@ class Speech:
         speakers = _speakers(document)
         engine = Synthesizer.start(library) if library and speakers else None
         if speakers and library and engine is None:
-            sink.warning("T310", f"eSpeak NG ({library or 'none'}) cannot be loaded: speech "
-                         "timing is estimated and the bake has no audio", hint=INSTALL_HINT)
+            sink.warning(codes.NO_SYNTHESISER, f"eSpeak NG ({library or 'none'}) cannot be "
+                         "loaded: speech timing is estimated and the bake has no audio",
+                         hint=INSTALL_HINT)
         taken = tuple((published(e.voice) or Voice(e.voice.strip(), 50, "")).name
                       for e in speakers if e.voice)
         book = VoiceBook(taken)
@@ -134,6 +135,8 @@ class Speech:
     def say(self, entity: str, text: str, seconds: float | None,
             rate_wpm: float = 150.0) -> Utterance:
         """The utterance of `text` by `entity`, `seconds` long when given."""
+        if seconds is not None and not seconds >= 0:  # negative or NaN: the rate decides
+            seconds = None
         agent = self.voices.get(entity)
         if self.engine is None or agent is None or not text.split():
             return Utterance(word_timings(text, rate_wpm, seconds), None)
@@ -193,8 +196,8 @@ def _choose(entity: Entity, engine: Synthesizer | None, book: VoiceBook, sink: S
         if engine is not None:
             fallback = book.default(model_sex(_model_name(entity)))
             prop = next((p for p in entity.properties if p.name == "voice"), None)
-            sink.warning("T309", f"'{entity.voice}' is neither an eSpeak NG voice nor a "
-                         f"published voice name; {entity.name} speaks with {fallback.name}",
+            sink.warning(codes.UNKNOWN_VOICE, f"'{entity.voice}' is neither an eSpeak NG voice "
+                         f"nor a published voice name; {entity.name} speaks with {fallback.name}",
                          prop.span if prop is not None else entity.span,
                          hint="published names: " + ", ".join(
                              n.capitalize() for n in sorted(_published_names()))

@@ -16,6 +16,7 @@ library cannot be loaded there. The worker ends when its stdin closes.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import re
 import subprocess
@@ -105,10 +106,8 @@ class Synthesizer:
 
     def close(self) -> None:
         if self._process.stdin is not None:
-            try:
+            with contextlib.suppress(OSError):  # the worker is gone already
                 self._process.stdin.close()
-            except OSError:  # the worker is gone already
-                pass
         try:
             self._process.wait(timeout=5)
         except subprocess.TimeoutExpired:

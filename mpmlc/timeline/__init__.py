@@ -11,16 +11,17 @@ the bit. Returns None when an error makes the timeline meaningless (T300-T302, T
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document
-from mpmlc.library.types import Library
+from mpmlc.library.types import Library, SkinnedMesh
 from mpmlc.timeline.types import Caption, EntityTrack, StateCurve, Timeline, TraceEvent
 
 if TYPE_CHECKING:
-    from mpmlc.pipeline import TimelineOptions
+    from mpmlc.timeline.options import TimelineOptions
 
 __all__ = [
     "Caption",
@@ -58,7 +59,8 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
                     nxt = deps[node][k]
                     if state[nxt] == 1:
                         a = task.actions[node]
-                        sink.error("T302", f"in task '{task.name}', the start references of "
+                        sink.error(codes.SYNC_CYCLE,
+                                   f"in task '{task.name}', the start references of "
                                    "these actions wait on each other: "
                                    + ", ".join(task.actions[s].id or str(s + 1)
                                                for s, _ in stack), a.span)
@@ -77,17 +79,20 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
 
 
 def build_timeline(document: Document, libraries: dict[Path, Library],
-                   options: TimelineOptions, sink: Sink) -> Timeline | None:
-    """Simulate `document` with the outside `options.events`; None on a timeline error."""
+                   options: TimelineOptions, sink: Sink,
+                   models: Mapping[str, SkinnedMesh] | None = None) -> Timeline | None:
+    """Simulate `document` with the outside `options.events`; None on a timeline error.
+    `models`: entity name -> its model resource's mesh (library/model.py), for bake."""
     from mpmlc.speech.synth import Speech
-    from mpmlc.timeline.scheduler import plan
+    from mpmlc.timeline.passes import plan
 
     declared = {p.name for p in document.perceptions}
     bad = False
     for name, when in options.events:
         if name not in declared:
             known = ", ".join(sorted(declared)) or "none"
-            sink.error("T304", f"outside event '{name}@{when:g}' names no declared perception",
+            sink.error(codes.BAD_EVENT,
+                       f"outside event '{name}@{when:g}' names no declared perception",
                        hint=f"declared perceptions: {known}")
             bad = True
     if bad or not check_sync_cycles(document, sink):
@@ -100,7 +105,7 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
     finally:
         speech.close()
     if speech.failures:
-        sink.warning("T310", f"eSpeak NG stopped answering during the bake: "
+        sink.warning(codes.NO_SYNTHESISER, f"eSpeak NG stopped answering during the bake: "
                      f"{speech.failures} utterance(s) are estimated and silent",
                      hint="run again; if it persists, report the text that stops it")
     if scheduler.failed:
@@ -111,7 +116,8 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
         if body is None:
             continue
         curves = scheduler.stores[entity.name].curves()
-        tracks.append(EntityTrack(entity, body.library, body.segments(duration, curves), curves))
+        tracks.append(EntityTrack(entity, body.library, body.segments(duration, curves), curves,
+                                  (models or {}).get(entity.name)))
     animated = {t.entity.name for t in tracks}
     static = tuple(e for e in document.entities if e.name not in animated)
     voices = [TraceEvent(0.0, v.entity, "voice", None, None,
@@ -121,5 +127,5 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
     trace = tuple(voices + sorted(scheduler.events, key=lambda e: e.time))
     captions = tuple(sorted(scheduler.captions, key=lambda c: c.start))
     utterances = tuple(sorted(scheduler.utterances, key=lambda u: (u.start, u.entity)))
-    return Timeline(duration, tuple(tracks), trace, captions, static, utterances,
-                    speech.label if speech.voices else "")
+    return Timeline(duration, tuple(tracks), trace, captions, static, document.secrets,
+                    utterances, speech.label if speech.voices else "")

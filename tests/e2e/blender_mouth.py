@@ -1,13 +1,15 @@
 """Blender, headless: import a bake, and at each given frame measure and render the mouth.
 
-usage: blender --background --factory-startup --python blender_mouth.py -- FILE FPS OUT_DIR F1 F2 ...
+usage: blender --background --factory-startup --python blender_mouth.py \
+           -- FILE FPS OUT_DIR F1 F2 ...
 
 The mouth is the part of the mesh that the `aa` shape key moves. Its faces are given a
 black material (the rest of the body white), the scene is set to each frame (shape key
-weights from the glTF `weights` animation), a camera 0.3 m in front of the mouth (orthographic, 12 cm wide) renders
-it with Workbench (flat lighting, 160 x 160) to OUT_DIR/mouth_<frame>.png, and the dark
-pixels of the picture are counted. Printed as JSON after the marker: per frame the
-`aa` shape key value, the dark pixel count and the mouth's height in metres.
+weights from the glTF `weights` animation), a camera 0.3 m in front of the mouth
+(orthographic, 12 cm wide) renders it with Workbench (flat lighting, 160 x 160) to
+OUT_DIR/mouth_<frame>.png, and the dark pixels of the picture are counted. Printed as
+JSON after the marker: per frame the `aa` shape key value, the dark pixel count and the
+mouth's height in metres.
 """
 
 import json
@@ -26,7 +28,7 @@ args = sys.argv[sys.argv.index("--") + 1:]
 path, fps, out_dir, frames = args[0], float(args[1]), args[2], [int(f) for f in args[3:]]
 bpy.ops.wm.read_factory_settings(use_empty=True)
 scene = bpy.context.scene
-scene.render.fps = int(round(fps))
+scene.render.fps = round(fps)
 bpy.ops.import_scene.gltf(filepath=path)
 body = next(o for o in bpy.data.objects if o.type == "MESH" and o.data.shape_keys)
 keys = body.data.shape_keys.key_blocks

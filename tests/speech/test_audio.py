@@ -254,7 +254,9 @@ def test_an_unwritable_audio_path_leaves_no_output(tmp_path: Path) -> None:
 
 def test_the_pipeline_gives_the_same_audio_as_the_bake(tmp_path: Path) -> None:
     from mpmlc.diagnostics import Sink
-    from mpmlc.pipeline import FrontOptions, TimelineOptions, audio, simulate
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import audio, simulate
+    from mpmlc.timeline.options import TimelineOptions
 
     out = tmp_path / "d.glb"
     bake(SAMPLES / "dialogue.mpml", out)

@@ -12,8 +12,10 @@ import pygltflib
 import pytest
 
 from mpmlc.bake.mouth import jaw_rotations, phonemes
+from mpmlc.bake.options import BakeOptions
 from mpmlc.diagnostics import Sink
-from mpmlc.pipeline import BakeOptions, FrontOptions, bake
+from mpmlc.front.options import FrontOptions
+from mpmlc.pipeline import bake
 from mpmlc.speech.visemes import VISEMES, viseme_of
 from mpmlc.timeline.types import Timeline
 from tests.speech import espeak_direct
@@ -72,8 +74,8 @@ def test_mouth_weights_follow_the_phonemes(name: str, tmp_path: Path) -> None:
                 assert start <= peak <= end, (ph, start, end, peak)
         # pauses longer than 0.3 s (no phoneme but pauses): the mouth is shut
         sounding = sorted((s, e) for ph, s, e in said if viseme_of(ph) is not None)
-        for (s0, e0), (s1, _) in zip([(0.0, 0.0)] + sounding, sounding + [(timeline.duration,
-                                                                           0.0)]):
+        after = [*sounding, (timeline.duration, 0.0)]
+        for (_s0, e0), (s1, _) in zip([(0.0, 0.0), *sounding], after):
             if s1 - e0 > 0.3:
                 inside = (times > e0 + 0.1) & (times < s1 - 0.05)
                 assert np.all(mouth[inside] < 0.02), (entity, e0, s1)
@@ -140,7 +142,7 @@ def test_a_bvh_character_with_a_jaw_moves_it_in_the_bake(tmp_path: Path) -> None
     from mpmlc.cli import main
     from tests.library.footage_gen import JOINTS, bvh_text, nod
 
-    joints = JOINTS + (("Jaw", 4, (0, 2, 3), (0, -1, 4)),)
+    joints = (*JOINTS, ("Jaw", 4, (0, 2, 3), (0, -1, 4)))
     (tmp_path / "skel.bvh").write_text(bvh_text(lambda t: {}, 0.0, joints=joints), "utf-8")
     (tmp_path / "nod.bvh").write_text(bvh_text(nod, 1.5, joints=joints), "utf-8")
     (tmp_path / "jaw.xml").write_text(
