@@ -134,6 +134,8 @@ class Speech:
     def say(self, entity: str, text: str, seconds: float | None,
             rate_wpm: float = 150.0) -> Utterance:
         """The utterance of `text` by `entity`, `seconds` long when given."""
+        if seconds is not None and not seconds >= 0:  # negative or NaN: the rate decides
+            seconds = None
         agent = self.voices.get(entity)
         if self.engine is None or agent is None or not text.split():
             return Utterance(word_timings(text, rate_wpm, seconds), None)
