@@ -50,7 +50,12 @@ from mpmlc.motion.transition import (
     plan_transition,
 )
 from mpmlc.timeline.clock import Clock
-from mpmlc.timeline.segments import GestureSegment, RestSegment, TransitionSegment
+from mpmlc.timeline.segments import (
+    GestureSegment,
+    RestSegment,
+    TransitionSegment,
+    evaluate_segments,
+)
 from mpmlc.timeline.state import AdverbSpec, StateStore
 from mpmlc.timeline.types import Segment, TraceEvent
 
@@ -160,19 +165,14 @@ class Body:
                               kt.copy(), kv.copy(), p.request.label, p.request.task)
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The chain's pose at `times` (the open piece extended as planned)."""
+        """The chain's pose at sorted `times` (the open piece extended as planned), by the
+        one pose evaluator on the pieces that hold them."""
         times = np.asarray(times, dtype=np.float64).reshape(-1)
         starts = self._starts()
         idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.pieces) - 1)
-        j = self.rest_rotations.shape[0]
-        rot = np.empty((times.shape[0], j, 4))
-        root = np.empty((times.shape[0], 3))
-        for i in np.unique(idx):
-            mask = idx == i
-            seg = self._segment(self.pieces[int(i)], self.pieces[int(i)].end)
-            r, t = seg.evaluate(times[mask])
-            rot[mask], root[mask] = r, t
-        return rot, root
+        used = [self.pieces[int(i)] for i in np.unique(idx)]
+        return evaluate_segments([self._segment(p, p.end) for p in used], times,
+                                 (self.rest_rotations, self.rest_root), clamp=False)
 
     def _end_pose(self, cur: _Gesture, t: float) -> tuple[np.ndarray, np.ndarray]:
         """``evaluate([t])`` of the gesture just closed at `t` (the last piece):

@@ -1,4 +1,5 @@
-"""The segments of one body: rest, gesture, transition (the `Segment` protocol of types.py).
+"""The segments of one body: rest, gesture, transition (the `Segment` protocol of types.py),
+and the one pose evaluator, `evaluate_segments`.
 
 Each covers `[start, end)` of presentation time and evaluates poses at any times inside
 it, vectorised: `evaluate(times (Q,)) -> (rotations (Q, J, 4) xyzw unit, root (Q, 3))`,
@@ -6,21 +7,28 @@ local joint rotations of the entity's library skeleton and the root's translatio
 Times outside `[start, end]` are clamped by each segment's own rule (a rest holds, a
 gesture holds its clock's ends, a transition clamps to its duration). Nothing depends on
 the frame rate.
+
+`evaluate_segments` owns pose evaluation: bake evaluates a track at the frame times with
+it, the body samples its own chain with it at a junction, and a segment's `evaluate` is
+it on that one segment. Each segment is evaluated once over all its times: gesture
+segments of one motion that use the same samples in one blend, all transitions in one
+call (blend and transition work query by query, so batching gives each segment's bits).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from mpmlc.library.types import MotionData
 from mpmlc.motion.blend import evaluate_blend
-from mpmlc.motion.transition import TransitionPlan, evaluate_transition
+from mpmlc.motion.transition import TransitionPlan, evaluate_transitions
 from mpmlc.timeline.clock import interpolate_knots
 from mpmlc.timeline.state import AdverbSpec
-from mpmlc.timeline.types import StateCurve
+from mpmlc.timeline.types import Segment, StateCurve
 
 
 @dataclass(frozen=True)
@@ -34,9 +42,7 @@ class RestSegment:
     kind: str = "rest"
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        q = np.asarray(times, dtype=np.float64).reshape(-1).shape[0]
-        return (np.broadcast_to(self.rotations, (q, *self.rotations.shape)).copy(),
-                np.broadcast_to(self.root, (q, 3)).copy())
+        return evaluate_segments((self,), times, clamp=False)
 
 
 @dataclass(frozen=True)
@@ -79,8 +85,7 @@ class GestureSegment:
         return self.weights(times), self.tn(times)
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        m = self.motion
-        return evaluate_blend(m.tracks, m.boundaries, *self.blend_inputs(times))
+        return evaluate_segments((self,), times, clamp=False)
 
 
 @dataclass(frozen=True)
@@ -94,5 +99,75 @@ class TransitionSegment:
     kind: str = "transition"
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        times = np.asarray(times, dtype=np.float64).reshape(-1)
-        return evaluate_transition(self.plan, times - self.start)
+        return evaluate_segments((self,), times, clamp=False)
+
+
+# one gesture segment's share of a batched blend: its rows a:b of the output, its
+# weights (b - a, K) and normalised times (b - a,)
+_Part = tuple[int, int, np.ndarray, np.ndarray]
+
+
+def evaluate_segments(segments: Sequence[Segment], times: np.ndarray,
+                      rest: tuple[np.ndarray, np.ndarray] | None = None,
+                      clamp: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Poses of a body at sorted ``times (Q,)``: ``((Q, J, 4) xyzw, (Q, 3))``.
+
+    `segments` in time order; each time belongs to the segment whose ``[start, end)``
+    holds it (the first also takes earlier times, the last later ones). With `clamp`,
+    each segment's times are clamped to its ``[start, end]`` (bake: outside every
+    segment, the nearest end pose); without, each segment applies its own rule (the
+    body's open piece extended as planned). `rest`: the pose ``((J, 4), (3,))`` where
+    there is no segment (required when `segments` is empty).
+    """
+    times = np.asarray(times, dtype=np.float64).reshape(-1)
+    q_count = times.shape[0]
+    if not segments or q_count == 0:
+        assert rest is not None, "no segments and no rest pose"
+        return (np.broadcast_to(rest[0], (q_count, *rest[0].shape)).copy(),
+                np.broadcast_to(rest[1], (q_count, 3)).copy())
+    starts = np.array([s.start for s in segments], dtype=np.float64)
+    cuts = np.searchsorted(times, starts[1:], side="left")
+    lo = np.concatenate([[0], cuts])
+    hi = np.concatenate([cuts, [q_count]])
+    # one evaluate_blend call per (motion, samples in use): segments that use different
+    # samples stay apart (a one-sample query skips the blend's normalisation)
+    batches: dict[tuple[int, bytes], tuple[Any, list[_Part]]] = {}
+    transitions: list[tuple[int, int, TransitionPlan, np.ndarray]] = []
+    filled: list[tuple[np.ndarray | slice, np.ndarray, np.ndarray]] = []
+    for segment, a, b in zip(segments, lo, hi):
+        if b <= a:
+            continue
+        local = (np.clip(times[a:b], segment.start, max(segment.end, segment.start))
+                 if clamp else times[a:b])
+        if isinstance(segment, GestureSegment):
+            w, tn = segment.blend_inputs(local)
+            key = (id(segment.motion), np.any(w > 0.0, axis=0).tobytes())
+            batches.setdefault(key, (segment.motion, []))[1].append((a, b, w, tn))
+        elif isinstance(segment, TransitionSegment):  # all of them in one call, below
+            transitions.append((a, b, segment.plan, local - segment.start))
+        elif isinstance(segment, RestSegment):
+            filled.append((slice(a, b), segment.rotations, segment.root))
+        else:  # another Segment (a test's): its own evaluate
+            filled.append((slice(a, b), *segment.evaluate(local)))
+    if transitions:
+        rows = np.concatenate([np.arange(a, b) for a, b, _, _ in transitions])
+        owner = np.concatenate([np.full(b - a, i) for i, (a, b, _, _) in enumerate(transitions)])
+        rot, root = evaluate_transitions([p for _, _, p, _ in transitions], owner,
+                                         np.concatenate([t for _, _, _, t in transitions]))
+        filled.append((rows, rot, root))
+    for motion, parts in batches.values():
+        rows = np.concatenate([np.arange(a, b) for a, b, _, _ in parts])
+        rot, root = evaluate_blend(motion.tracks, motion.boundaries,
+                                   np.concatenate([w for _, _, w, _ in parts]),
+                                   np.concatenate([tn for _, _, _, tn in parts]))
+        filled.append((rows, rot, root))
+    joints = filled[0][1].shape[-2] if filled else rest[0].shape[0]  # type: ignore[index]
+    if rest is not None:
+        rotations = np.broadcast_to(rest[0], (q_count, joints, 4)).copy()
+        translations = np.broadcast_to(rest[1], (q_count, 3)).copy()
+    else:
+        rotations, translations = np.empty((q_count, joints, 4)), np.empty((q_count, 3))
+    for rows_or_slice, rot, root in filled:
+        rotations[rows_or_slice] = rot
+        translations[rows_or_slice] = root
+    return rotations, translations
