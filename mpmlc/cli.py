@@ -297,9 +297,9 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
     report = _make_report(**common)
     if output.suffix.lower() not in (".glb", ".gltf"):
         raise click.BadParameter(f"'{output}' must end in .glb or .gltf", param_hint="-o")
-    _terminate_as_interrupt()
 
     def body(sink: Sink) -> None:
+        _terminate_as_interrupt()  # inside _run, so a signal right after it is handled
         timeline = _timeline_options(event, events_file, max_duration, sink)
         if sink.has_errors:
             return

@@ -30,6 +30,8 @@ from mpmlc.bake import bake_timeline
 from mpmlc.bake.options import BakeOptions
 from mpmlc.diagnostics import Sink
 
+pytestmark = pytest.mark.slow  # bakes every sample
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "e2e"))
 
 FPS = 240.0

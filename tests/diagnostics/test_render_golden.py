@@ -8,12 +8,8 @@ from front.corpus import DOCUMENTS, GOLDEN, run
 
 from mpmlc import __version__
 from mpmlc.diagnostics.render import render_json, render_sarif
-from mpmlc.paths import bundled_resources
 
 CASES = ["s201_unknown_entity", "s215_typographic_call_quotes", "x104_attribute_quotes"]
-
-pytestmark = pytest.mark.skipif(not (bundled_resources() / "girl" / "library.xml").is_file(),
-                                reason="the bundled girl library is not there yet")
 
 
 def _normalise(text: str) -> str:

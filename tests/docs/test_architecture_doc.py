@@ -7,6 +7,8 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -22,6 +24,7 @@ def test_every_module_is_in_architecture_md() -> None:
             f"mpmlc/{key}{path.name} is not in architecture.md (run docs/gen_walkthrough.py)")
 
 
+@pytest.mark.slow  # bakes the tutorial's first step
 def test_the_walkthrough_script_runs() -> None:
     spec = importlib.util.spec_from_file_location("gen_walkthrough",
                                                   ROOT / "docs" / "gen_walkthrough.py")

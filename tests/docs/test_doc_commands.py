@@ -14,6 +14,8 @@ from types import ModuleType
 
 import pytest
 
+pytestmark = pytest.mark.slow  # runs every command the docs show
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

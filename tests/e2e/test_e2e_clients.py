@@ -10,6 +10,8 @@ from e2e_support import HERE, blender_client, get_bake, node_client, run_json, v
 
 from mpmlc.bake.evaluate import evaluate_track
 
+pytestmark = pytest.mark.slow  # real clients (Blender, Khronos validator, three.js), every sample
+
 
 @pytest.mark.parametrize("variant", variants())
 def test_khronos_validator_finds_nothing(variant: str, bake_dir: Path) -> None:

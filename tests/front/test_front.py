@@ -16,8 +16,7 @@ from mpmlc.front.resolve import resolve
 from mpmlc.front.typography import markup_spots
 from mpmlc.paths import bundled_resources
 
-GIRL = bundled_resources() / "girl" / "library.xml"
-needs_girl = pytest.mark.skipif(not GIRL.is_file(), reason="bundled girl not there yet")
+GIRL = bundled_resources() / "girl" / "library.xml"  # committed: tests that need it fail without it
 
 PUBLISHED = """<MPML3D version="1.0">
 <Head>
@@ -92,7 +91,6 @@ def test_markup_spots_of_published_text() -> None:
     assert [s.char for s in spots] == ["”", "″", "”", "″", "–", "–"]
 
 
-@needs_girl
 def test_minimal_published_document_is_clean(tmp_path: Path) -> None:
     path = tmp_path / "hello.mpml"
     path.write_text(PUBLISHED.format(password=""), encoding="utf-8")
@@ -106,7 +104,6 @@ def test_minimal_published_document_is_clean(tmp_path: Path) -> None:
     assert [a.call.verb for a in document.tasks[0].actions] == ["gesture", "speak", "write"]  # type: ignore[union-attr]
 
 
-@needs_girl
 def test_password_is_a_warning_and_a_secret(tmp_path: Path) -> None:
     path = tmp_path / "hello.mpml"
     path.write_text(PUBLISHED.format(
@@ -118,7 +115,6 @@ def test_password_is_a_warning_and_a_secret(tmp_path: Path) -> None:
     assert "agent_pwd" not in document.entities[0].public_properties()
 
 
-@needs_girl
 def test_fix_typography_rewrites_atomically(tmp_path: Path) -> None:
     path = tmp_path / "typo.mpml"
     broken = (PUBLISHED.format(password="")

@@ -327,6 +327,7 @@ def author():
         del sys.modules[spec.name]
 
 
+@pytest.mark.slow  # authors the whole character again
 def test_generator_is_deterministic_and_matches_committed_files(author, tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     author.build(a)

@@ -17,6 +17,8 @@ from mpmlc.timeline.options import TimelineOptions
 from mpmlc.timeline.types import Timeline
 from tests.reference import evaluator
 
+pytestmark = pytest.mark.slow  # the per-frame reference evaluator is slow by design
+
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "samples" / "presentations"
 TOLERANCE = 1e-9

@@ -16,6 +16,8 @@ import pytest
 
 from tests.bench.generate import long_presentation
 
+pytestmark = pytest.mark.slow  # real processes baking long documents
+
 OLD = b"the previous, complete output"
 
 
@@ -48,6 +50,25 @@ def wait_for_temporary(proc: subprocess.Popen[bytes], folder: Path, limit: float
     return False
 
 
+def wait_for_handler(proc: subprocess.Popen[bytes], limit: float) -> bool:
+    """Poll until the bake has installed its SIGTERM handler (the kernel's SigCgt mask of
+    the process, Linux), which it does right before it runs the pipeline: a condition to
+    wait for, not a guessed sleep. False when the bake ended first or after `limit` s."""
+    status = Path(f"/proc/{proc.pid}/status")
+    bit = 1 << (signal.SIGTERM - 1)
+    deadline = time.monotonic() + limit
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            caught = next(line for line in status.read_text().splitlines()
+                          if line.startswith("SigCgt:"))
+        except (OSError, StopIteration):
+            return False
+        if int(caught.split()[1], 16) & bit:
+            return True
+        time.sleep(0.001)
+    return False
+
+
 def finish(proc: subprocess.Popen[bytes]) -> tuple[int, str]:
     _, err = proc.communicate(timeout=60)
     return proc.returncode, err.decode("utf-8", "replace")
@@ -59,7 +80,10 @@ def test_a_signal_while_computing_leaves_the_old_output(tmp_path: Path, long_doc
     out = tmp_path / "talk.glb"
     out.write_bytes(OLD)
     proc = start(long_doc, out, "--trace", str(tmp_path / "t.json"))
-    time.sleep(0.8)  # past the imports and the handler, inside the pipeline
+    if not Path("/proc/self/status").is_file():
+        proc.kill()
+        pytest.skip("no /proc to see when the bake has its handler (not Linux)")
+    assert wait_for_handler(proc, 60), "the bake ended before its handler was installed"
     assert proc.poll() is None, "the bake ended before the signal; make the document longer"
     proc.send_signal(signum)
     code, err = finish(proc)

@@ -21,6 +21,8 @@ from mpmlc.pipeline import simulate
 from mpmlc.timeline.options import TimelineOptions
 from mpmlc.timeline.types import EntityTrack
 
+pytestmark = pytest.mark.slow  # simulates every sample
+
 SAMPLES = Path(__file__).resolve().parents[2] / "samples" / "presentations"
 STEP = 1e-4
 TOLERANCE = 0.15  # rad/s

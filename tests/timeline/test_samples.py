@@ -12,6 +12,8 @@ from mpmlc.front.options import FrontOptions
 from mpmlc.pipeline import bake, simulate
 from mpmlc.timeline.options import TimelineOptions
 
+pytestmark = pytest.mark.slow  # bakes every sample
+
 SAMPLES = sorted((Path(__file__).resolve().parents[2] / "samples" / "presentations")
                  .glob("*.mpml"))
 # the outside events the samples are shown with (README, tutorial, e2e)
