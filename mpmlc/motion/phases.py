@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpmlc.motion.timewarp import blended_from_normalised, normalised_from_blended, phase_of
+from mpmlc.motion.timewarp import phase_of
 
 Array = NDArray[np.float64]
 
@@ -77,66 +77,3 @@ def plan_interruption(tn: float, vital: ArrayLike, hold: ArrayLike) -> Interrupt
         j += 1
     return InterruptionPlan(request_tn=tn, start_tn=(last + 1) / n, skipped=tuple(skipped),
                             jumps=tuple(jumps), delayed=True)
-
-
-def interruption_delay(plan: InterruptionPlan, blended: ArrayLike) -> float:
-    """Wall-clock seconds from the request to the transition start, constant profile.
-
-    ``blended (P,)``: the gesture's blended phase boundaries (weights held constant
-    during the delay). Blended time from ``request_tn`` to ``start_tn`` minus the time
-    of the jumps. With a changing profile integrate with
-    ``timewarp.advance_normalised_time`` and apply ``plan.jumps`` instead.
-
-    >>> p = InterruptionPlan(0.25, 0.75, (1,), ((0.5, 0.75),), True)
-    >>> interruption_delay(p, [0.0, 1.0, 2.0, 3.0, 4.0])
-    1.0
-    """
-    b = np.asarray(blended, dtype=np.float64).reshape(1, -1)
-
-    def tb(x: float) -> float:
-        return float(blended_from_normalised(np.array([x]), b)[0])
-
-    total = tb(plan.start_tn) - tb(plan.request_tn)
-    for a, c in plan.jumps:
-        total -= tb(c) - tb(a)
-    return max(total, 0.0)
-
-
-def phase_end_times(tn0: float, blended: ArrayLike) -> Array:
-    """Seconds from ``tn0`` until the end of every phase, constant profile ``(P,)``.
-
-    Returns ``(n,)``: entry ``m`` is the wall-clock time (from now) at which phase ``m``
-    ends, negative for phases already over. The essential part ends at entry ``n - 2``.
-
-    >>> phase_end_times(0.25, [0.0, 1.0, 3.0]).tolist()
-    [0.5, 2.5]
-    """
-    b = np.asarray(blended, dtype=np.float64).reshape(-1)
-    now = float(blended_from_normalised(np.array([tn0]), b[None])[0])
-    return b[1:] - now
-
-
-def interrupted_clock(elapsed: ArrayLike, plan: InterruptionPlan, blended: ArrayLike) -> Array:
-    """Normalised time of the interrupted gesture ``elapsed (Q,)`` seconds after the request.
-
-    Constant profile ``blended (P,)``; the gesture plays on from ``plan.request_tn``,
-    jumping over ``plan.jumps`` (reaching a jump's start it is at its end at once), and
-    stops at ``plan.start_tn`` (the transition takes over from there): ``(Q,) -> (Q,)``.
-
-    >>> p = InterruptionPlan(0.25, 0.75, (1,), ((0.5, 0.75),), True)
-    >>> interrupted_clock([0.0, 0.5, 0.99, 1.0, 3.0], p, [0.0, 1.0, 2.0, 3.0, 4.0]).tolist()
-    [0.25, 0.375, 0.4975, 0.75, 0.75]
-    """
-    b = np.asarray(blended, dtype=np.float64).reshape(1, -1)
-
-    def tb(x: float) -> float:
-        return float(blended_from_normalised(np.array([x]), b)[0])
-
-    t = tb(plan.request_tn) + np.asarray(elapsed, dtype=np.float64)
-    for a, c in plan.jumps:
-        ta, tc = tb(a), tb(c)
-        t = np.where(t >= ta, t + (tc - ta), t)
-    t = np.minimum(t, tb(plan.start_tn))
-    out = normalised_from_blended(t, np.broadcast_to(b, (t.shape[0], b.shape[1])))
-    # the transition starts exactly at start_tn (no round trip through blended time)
-    return np.where(t >= tb(plan.start_tn), plan.start_tn, out)

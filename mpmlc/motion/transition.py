@@ -34,7 +34,6 @@ from mpmlc.motion.bezier import (
 
 Array = NDArray[np.float64]
 
-JUNCTION_STEP = 1.0 / 240.0  # h of the central differences (motion.md section 4)
 MIN_DURATION = 0.1
 MAX_DURATION = 2.0
 # Smallest f_i = dur_i / dur_max: a DOF whose eq. 5 duration is 0 (no movement, or a
@@ -116,9 +115,7 @@ class TransitionPlan:
     MAX_TANGENT_ANGLE away (rotations only); end_rotations (J, 4): ``C_E`` in the
     hemisphere of ``C_S``;
     head_rotations / tail_rotations (4, J, 4): controls of ``F`` / ``G``;
-    head_translation / tail_translation (4, 3): the same for the root;
-    bezier_rotations (4, J, 4) / bezier_translation (4, 3): the plain per-DOF Bezier
-    rebuilt with ``T = dur_max`` (reported, not played).
+    head_translation / tail_translation (4, 3): the same for the root.
     """
 
     start: Junction
@@ -133,8 +130,6 @@ class TransitionPlan:
     tail_rotations: np.ndarray
     head_translation: np.ndarray
     tail_translation: np.ndarray
-    bezier_rotations: np.ndarray
-    bezier_translation: np.ndarray
 
 
 def _perimeter_rotations(b: tuple[Array, ...]) -> Array:
@@ -221,8 +216,6 @@ def plan_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: 
         tail_rotations=tail_r,
         head_translation=head_t,
         tail_translation=tail_t,
-        bezier_rotations=np.stack(hermite_controls_rotations(q_s, w_s, q_e, w_e, dur_max)),
-        bezier_translation=np.stack(hermite_controls_points(p_s, v_s, p_e, v_e, dur_max)),
     )
 
 

@@ -177,9 +177,8 @@ class Body:
     def _end_pose(self, cur: _Gesture, t: float) -> tuple[np.ndarray, np.ndarray]:
         """``evaluate([t])`` of the gesture just closed at `t` (the last piece):
         ``(rotations (J, 4), root (3,))``, read-only. The pose is a function of the
-        motion, the blend weights and the normalised time at `t`, and these repeat (6
-        distinct for the 400 gesture ends of the 10-minute benchmark): each is blended once
-        per body."""
+        motion, the blend weights and the normalised time at `t`, and these repeat (see
+        docs/performance.md): each is blended once per body."""
         seg = self._segment(cur, cur.end)
         assert isinstance(seg, GestureSegment)
         w, tn = seg.blend_inputs(np.array([t]))
@@ -260,8 +259,8 @@ class Body:
         """`C_E`: the gesture's pose and velocity at the start of phase 1, adverbs at t.
 
         A function of the motion and the adverb values only, and these repeat (literal
-        adverbs, a state that holds between ramps: 3 distinct pairs for the 300 entries of
-        the 10-minute benchmark), so each pair is computed once per body (read-only)."""
+        adverbs, a state that holds between ramps; docs/performance.md), so each pair is
+        computed once per body (read-only)."""
         m = req.motion
         values = req.adverbs.values(np.array([t]), self.state.curves())
         key = (id(m), values.tobytes())

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from mpmlc.motion import quat, timewarp
+from mpmlc.motion import quat
 from mpmlc.motion.blend import SampleTrack, evaluate_blend
 from mpmlc.motion.shepard import shepard_weights
 from mpmlc.motion.transition import Junction, evaluate_transition, plan_transition
@@ -37,15 +37,11 @@ def run_blend_benchmark(k: int = 4, j: int = 52, frames: int = 18000) -> None:
     pos = rng.uniform(size=(k, 2))
     queries = np.column_stack([np.linspace(0, 1, frames), np.full(frames, 0.5)])
     weights = shepard_weights(pos, queries, np.zeros(2), np.ones(2))
-    blended = timewarp.blended_boundaries(weights, bounds)
-    tn = timewarp.advance_normalised_time(0.0, np.full(frames, 1.0 / 30.0), blended)
     tn = np.linspace(0.0, 1.0, frames)
     sec = _best(lambda: evaluate_blend(tracks, bounds, weights, tn))
     print(f"blend_{k}samples_{j}joints_{frames}frames {frames * j / sec:.3e} joint-frames/s")
     sec = _best(lambda: shepard_weights(pos, queries, np.zeros(2), np.ones(2)))
     print(f"shepard_weights_{k}samples {frames / sec:.3e} frames/s")
-    sec = _best(lambda: timewarp.advance_normalised_time(0.0, np.full(frames, 1 / 30), blended))
-    print(f"advance_normalised_time {frames / sec:.3e} frames/s")
 
 
 def run_transition_benchmark(j: int = 52, frames: int = 18000) -> None:

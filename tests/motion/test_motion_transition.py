@@ -14,14 +14,9 @@ from hypothesis import strategies as st
 
 from mpmlc.motion import quat, timewarp
 from mpmlc.motion.blend import SampleTrack, evaluate_blend
-from mpmlc.motion.phases import (
-    interrupted_clock,
-    interruption_delay,
-    phase_end_times,
-    plan_interruption,
-)
+from mpmlc.motion.phases import InterruptionPlan, plan_interruption
+from mpmlc.motion.timewarp import blended_from_normalised, normalised_from_blended
 from mpmlc.motion.transition import (
-    JUNCTION_STEP,
     Junction,
     evaluate_transition,
     junction_from_poses,
@@ -29,6 +24,76 @@ from mpmlc.motion.transition import (
 )
 
 DELTA = 1e-5  # finite-difference step across junctions
+
+
+
+# The reference clock of an interrupted gesture (constant profile): what body.py does with
+# its own integration, written plainly for the composition below.
+H = 1.0 / 240.0  # h of the central differences (motion.md section 4)
+
+
+def interruption_delay(plan: InterruptionPlan, blended: np.ndarray) -> float:
+    """Wall-clock seconds from the request to the transition start, constant profile.
+
+    ``blended (P,)``: the gesture's blended phase boundaries (weights held constant
+    during the delay). Blended time from ``request_tn`` to ``start_tn`` minus the time
+    of the jumps. With a changing profile integrate with
+    ``timewarp.advance_normalised_time`` and apply ``plan.jumps`` instead.
+
+    >>> p = InterruptionPlan(0.25, 0.75, (1,), ((0.5, 0.75),), True)
+    >>> interruption_delay(p, [0.0, 1.0, 2.0, 3.0, 4.0])
+    1.0
+    """
+    b = np.asarray(blended, dtype=np.float64).reshape(1, -1)
+
+    def tb(x: float) -> float:
+        return float(blended_from_normalised(np.array([x]), b)[0])
+
+    total = tb(plan.start_tn) - tb(plan.request_tn)
+    for a, c in plan.jumps:
+        total -= tb(c) - tb(a)
+    return max(total, 0.0)
+
+
+def phase_end_times(tn0: float, blended: np.ndarray) -> np.ndarray:
+    """Seconds from ``tn0`` until the end of every phase, constant profile ``(P,)``.
+
+    Returns ``(n,)``: entry ``m`` is the wall-clock time (from now) at which phase ``m``
+    ends, negative for phases already over. The essential part ends at entry ``n - 2``.
+
+    >>> phase_end_times(0.25, [0.0, 1.0, 3.0]).tolist()
+    [0.5, 2.5]
+    """
+    b = np.asarray(blended, dtype=np.float64).reshape(-1)
+    now = float(blended_from_normalised(np.array([tn0]), b[None])[0])
+    return b[1:] - now
+
+
+def interrupted_clock(elapsed: np.ndarray, plan: InterruptionPlan,
+                      blended: np.ndarray) -> np.ndarray:
+    """Normalised time of the interrupted gesture ``elapsed (Q,)`` seconds after the request.
+
+    Constant profile ``blended (P,)``; the gesture plays on from ``plan.request_tn``,
+    jumping over ``plan.jumps`` (reaching a jump's start it is at its end at once), and
+    stops at ``plan.start_tn`` (the transition takes over from there): ``(Q,) -> (Q,)``.
+
+    >>> p = InterruptionPlan(0.25, 0.75, (1,), ((0.5, 0.75),), True)
+    >>> interrupted_clock([0.0, 0.5, 0.99, 1.0, 3.0], p, [0.0, 1.0, 2.0, 3.0, 4.0]).tolist()
+    [0.25, 0.375, 0.4975, 0.75, 0.75]
+    """
+    b = np.asarray(blended, dtype=np.float64).reshape(1, -1)
+
+    def tb(x: float) -> float:
+        return float(blended_from_normalised(np.array([x]), b)[0])
+
+    t = tb(plan.request_tn) + np.asarray(elapsed, dtype=np.float64)
+    for a, c in plan.jumps:
+        ta, tc = tb(a), tb(c)
+        t = np.where(t >= ta, t + (tc - ta), t)
+    t = np.minimum(t, tb(plan.start_tn))
+    out = normalised_from_blended(t, np.broadcast_to(b, (t.shape[0], b.shape[1])))
+    # the transition starts exactly at start_tn (no round trip through blended time)
+    return np.where(t >= tb(plan.start_tn), plan.start_tn, out)
 
 
 def _omega(q0: np.ndarray, q1: np.ndarray, q2: np.ndarray, side: str) -> np.ndarray:
@@ -102,7 +167,7 @@ def test_duration_eq5_examples() -> None:
 
 
 def test_junction_schemes_agree_on_smooth_motion() -> None:
-    h = JUNCTION_STEP
+    h = H
     w = np.array([0.3, -1.0, 0.7])
     q = lambda t: quat.exp_map(np.outer(np.sin(t), w))[:, None]  # noqa: E731
     p = lambda t: np.outer(np.cos(t), [1.0, 2.0, 3.0])  # noqa: E731
@@ -230,7 +295,7 @@ def test_interruptions_are_c1(gestures: tuple[_Gesture, _Gesture, np.ndarray, np
                                               np.ndarray]) -> None:
     a, b, vital, hold, lengths = gestures
     n = vital.shape[0]
-    h = JUNCTION_STEP
+    h = H
     tb_b1 = b.tb_at(1.0 / (b.blended.shape[0] - 1))  # the start of B's phase 1
     seen_phases: set[int] = set()
     worst_pos, worst_vel = 0.0, 0.0
