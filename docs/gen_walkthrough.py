@@ -106,7 +106,7 @@ def walkthrough() -> str:
                    f" = Call(receiver={call.receiver!r}, verb={call.verb!r}, args=({args},))")
         node = action.node
         assert node is not None
-        fields = ", ".join(f"{k}={v!r}" for k, v in node.__dict__.items() if k != "span")
+        fields = ", ".join(f"{k}={v!r}" for k, v in node.__dict__.items())
         out.append(f"  .node = {type(node).__name__}({fields})")
     out.append("```\n")
 

@@ -511,8 +511,7 @@ class Builder:
             # this line) and motion, and no diagnostics, as parse_call and check_call
             # would give; documents repeat their calls, and this skips both
             call: Call | None = call_on_line(self._shapes[text], *on_line)
-            node, motion = self._clean[text]
-            node = node.at(call.span) if node is not None and call is not None else None
+            node, motion = self._clean[text]  # a node holds no span: the same value
         else:
             parsed = parse_call(text, span_of, self.sink, self._shapes, on_line)
             if content is not None and parsed.fixes:

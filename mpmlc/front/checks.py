@@ -161,7 +161,7 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
                        f"{_describe(argument.value)}", argument.span)
             return None, None
     if not entity.animated or library is None:
-        return Gesture(call.receiver, call.span, first.value), None
+        return Gesture(call.receiver, first.value), None
     motion = library.motion(first.value)
     if motion is None:
         gestures = [m.name for m in library.motions if m.kind == "gesture"]
@@ -205,7 +205,7 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
     if not ok:
         return None, motion
     adverbs = tuple((name, float(argument.value)) for name, argument in given.items())
-    return Gesture(call.receiver, call.span, first.value, adverbs), motion
+    return Gesture(call.receiver, first.value, adverbs), motion
 
 
 def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None],
@@ -234,7 +234,7 @@ def _check(call: Call, names: Names, libraries: dict[str, LibraryDecl | None],
         sink.warning(codes.UNKNOWN_VERB,
                      f"unknown verb '{call.verb}'; this action is skipped when baking",
                      call.verb_span, did_you_mean(call.verb, VERBS, "verbs"))
-        return UnknownVerb(call.receiver, call.span, call.verb), None
+        return UnknownVerb(call.receiver, call.verb), None
     bound = bind(call, call.verb, params, sink)
     if bound is None:
         return None, None
@@ -257,21 +257,21 @@ def _number(argument: Argument | None, default: float) -> float:
 
 def _node(call: Call, bound: dict[str, Argument]) -> ActionNode:
     """The typed node of a call whose arguments `bind` matched and checked."""
-    who, span = call.receiver, call.span
+    who = call.receiver
     if call.verb == "speak":
         seconds = bound.get("seconds")
-        return Speak(who, span, str(bound["text"].value),
+        return Speak(who, str(bound["text"].value),
                      None if seconds is None else float(seconds.value))
     if call.verb == "write":
-        return Write(who, span, str(bound["text"].value))
+        return Write(who, str(bound["text"].value))
     if call.verb == "wait":
-        return Wait(who, span, max(_number(bound["seconds"], 0.0), 0.0))
+        return Wait(who, max(_number(bound["seconds"], 0.0), 0.0))
     if call.verb == "setStateParameter":
-        return SetStateParameter(who, span, str(bound["name"].value),
+        return SetStateParameter(who, str(bound["name"].value),
                                  _number(bound["value"], 0.0),
                                  max(_number(bound.get("seconds"), 0.0), 0.0))
     assert call.verb == "signal", call.verb  # SIGNATURES has no other verb
-    return Signal(who, span, str(bound["perception"].value))
+    return Signal(who, str(bound["perception"].value))
 
 
 def _check_state(call: Call, entity: Entity, bound: dict[str, Argument], sink: Sink) -> None:

@@ -4,7 +4,10 @@
 adverbs to the motion's adverb names) and returns one of these nodes; the timeline
 dispatches on the class (``match node: case Speak(): ...``), as Jinja's compiler does on
 its `nodes.py`. A node holds the values the timeline needs, already typed (numbers as
-floats, defaults filled), and the span of the call it came from.
+floats, defaults filled). Where they came from is the Action's: `Action.span` and the
+spans of `Action.call` (receiver, verb, each argument). A node holds no span, so it is a
+plain value that equal calls share (a long document repeats its calls, and the front end
+binds each distinct call text once).
 
 Adding a verb: a class here (with ``verb: ClassVar[str]``), its signature and binding in
 `checks.py`, one ``case`` in `timeline/verbs.py`.
@@ -13,25 +16,14 @@ Adding a verb: a class here (with ``verb: ClassVar[str]``), its signature and bi
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar, Self
-
-from mpmlc.diagnostics import Span
+from typing import ClassVar
 
 
 @dataclass(frozen=True)
 class Node:
-    """What every action node has: who does it, and the span of the whole call."""
+    """What every action node has: who does it."""
 
     receiver: str
-    span: Span
-
-    def at(self, span: Span) -> Self:
-        """The same node for a call elsewhere (the front end reuses the binding of a call
-        text it has seen): a copy with `span`, without the frozen ``__init__``."""
-        node = object.__new__(type(self))
-        node.__dict__.update(self.__dict__)
-        node.__dict__["span"] = span
-        return node
 
 
 @dataclass(frozen=True)
