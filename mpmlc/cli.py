@@ -309,9 +309,9 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
         raise click.BadParameter(f"'{output}' must end in .glb or .gltf", param_hint="-o")
     if audio is not None and audio.suffix.lower() != ".wav":
         raise click.BadParameter(f"'{audio}' must end in .wav", param_hint="--audio")
-    _terminate_as_interrupt()
 
     def body(sink: Sink) -> None:
+        _terminate_as_interrupt()  # inside _run, so a signal right after it is handled
         timeline = _timeline_options(event, events_file, max_duration, sink)
         if sink.has_errors:
             return

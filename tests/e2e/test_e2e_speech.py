@@ -12,6 +12,8 @@ from e2e_support import HERE, blender_client, get_bake, node_client, run_json
 from mpmlc.bake.mouth import morph_weights
 from mpmlc.speech.visemes import VISEMES
 
+pytestmark = pytest.mark.slow  # real clients (three.js, Blender)
+
 
 def _spoken_and_silent(bake) -> tuple[float, float, np.ndarray]:  # type: ignore[no-untyped-def]
     """The frame times of the widest-open `aa` and of a frame before anyone speaks."""

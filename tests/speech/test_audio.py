@@ -19,7 +19,8 @@ from tests.speech import espeak_direct
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples" / "presentations"
 SPEAKING = sorted(p for p in SAMPLES.glob("*.mpml") if ".speak(" in p.read_text("utf-8"))
-pytestmark = pytest.mark.skipif(not espeak_direct.available(), reason="eSpeak NG missing")
+pytestmark = [pytest.mark.skipif(not espeak_direct.available(), reason="eSpeak NG missing"),
+              pytest.mark.slow]  # real processes (the eSpeak NG worker), whole bakes
 
 
 def bake(doc: Path, out: Path, *extra: str) -> dict[str, Any]:

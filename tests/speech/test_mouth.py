@@ -21,7 +21,8 @@ from mpmlc.timeline.types import Timeline
 from tests.speech import espeak_direct
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples" / "presentations"
-pytestmark = pytest.mark.skipif(not espeak_direct.available(), reason="eSpeak NG missing")
+pytestmark = [pytest.mark.skipif(not espeak_direct.available(), reason="eSpeak NG missing"),
+              pytest.mark.slow]  # real processes (the eSpeak NG worker), whole bakes
 
 
 def read_weights(glb: Path, entity: str = "yuki") -> tuple[np.ndarray, list[str], np.ndarray]:

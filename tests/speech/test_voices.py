@@ -18,7 +18,8 @@ from mpmlc.speech.synth import Speech
 from mpmlc.speech.voices import FEMALE_DEFAULTS, MALE_DEFAULTS, PUBLISHED
 from tests.speech import espeak_direct
 
-pytestmark = pytest.mark.skipif(not espeak_direct.available(), reason="eSpeak NG missing")
+pytestmark = [pytest.mark.skipif(not espeak_direct.available(), reason="eSpeak NG missing"),
+              pytest.mark.slow]  # real processes (the eSpeak NG worker), whole bakes
 
 
 def doc(*entities: tuple[str, str]) -> str:
