@@ -138,3 +138,10 @@ def test_bake_reads_no_files() -> None:
     for path in _modules("bake"):
         assert not _runtime_imports(path) & READERS, path
         assert not {n for n in _imports(path) if n in READERS or n == "mpmlc.library"}, path
+
+
+def test_no_module_is_over_500_lines() -> None:
+    """Small modules (DESIGN.md, lesson 10): split a module along its seams before 500."""
+    long = {name: n for name, path in MODULES.items()
+            if (n := len(path.read_text(encoding="utf-8").splitlines())) > 500}
+    assert long == {}
