@@ -152,3 +152,10 @@ def test_speech_imports_numpy_the_diagnostics_and_the_model_only() -> None:
                                         "mpmlc.front.model")), (path, name)
     for module in ("serve.py", "espeak.py"):
         assert "numpy" not in _imports(PACKAGE / "speech" / module)
+
+
+def test_no_module_is_over_500_lines() -> None:
+    """Small modules (DESIGN.md, lesson 10): split a module along its seams before 500."""
+    long = {name: n for name, path in MODULES.items()
+            if (n := len(path.read_text(encoding="utf-8").splitlines())) > 500}
+    assert long == {}
