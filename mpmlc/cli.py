@@ -120,7 +120,7 @@ def _emit(report: Report, sink: Sink) -> int:
                 console.print(text, end="")
         else:
             click.echo(plain(blocks), nl=False, err=True)
-        if not report.quiet and ordered:
+        if not report.quiet and shown:  # notes hidden without -v: nothing to sum up
             click.echo(summary(ordered) + (
                 f" (showing the first {report.max_errors} error{'s' * (report.max_errors != 1)})"
                 if report.max_errors and len(sink.errors) > report.max_errors else ""), err=True)

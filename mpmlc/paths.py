@@ -11,11 +11,11 @@ from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
 
-SCHEMAS = {"mpml3d": "mpml3d.xsd", "library": "motion-library.xsd"}
+SCHEMAS = {"mpml3d": "mpml3d.xsd", "library": "motion-library.xsd", "bonemap": "bone-map.xsd"}
 
 
 def schema_path(name: str = "mpml3d") -> Path:
-    """The path of a shipped XSD: `name` is "mpml3d" or "library".
+    """The path of a shipped XSD: `name` is "mpml3d", "library" or "bonemap".
 
     >>> schema_path("mpml3d").name
     'mpml3d.xsd'

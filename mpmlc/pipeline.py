@@ -19,6 +19,7 @@ from mpmlc.diagnostics import Sink
 from mpmlc.front.model import Document
 
 if TYPE_CHECKING:
+    from mpmlc.library.types import Library, Skeleton
     from mpmlc.timeline.types import Timeline
 
 
@@ -74,7 +75,48 @@ def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
                 libraries[entity.library_path] = library
     if sink.has_errors:
         return None
-    return build_timeline(document, libraries, options, sink)
+    bodies = entity_bodies(document, libraries, sink)
+    if bodies is None:
+        return None
+    return build_timeline(document, {**libraries, **bodies}, options, sink)
+
+
+def entity_bodies(document: Document, libraries: dict[Path, "Library"],
+                  sink: Sink) -> "dict[str, Library] | None":
+    """The model is the body: per entity whose model is not its library's skeleton, the
+    library retargeted onto that model (once per library and model), by entity name.
+    A model the entity names must be able to play the library (else S254); the bundled
+    girl, given to an entity that names no model, plays a library only when its skeleton
+    is humanoid, and the library's own skeleton is the body otherwise."""
+    from mpmlc.library.model import body_library, load_model, same_file
+
+    bodies: dict[str, Library] = {}
+    models: dict[Path, Skeleton | None] = {}
+    done: dict[tuple[Path, Path], Library | None] = {}
+    for entity in document.entities:
+        if not entity.animated or entity.library_path not in libraries:
+            continue
+        library = libraries[entity.library_path]  # type: ignore[index]
+        model = entity.model_path
+        if model is None or model.suffix.lower() not in (".glb", ".gltf") or \
+                same_file(model, library.skeleton.source):
+            continue
+        named = entity.resource_path is not None or any(r.type == "model"
+                                                        for r in entity.resources)
+        if not named and library.skeleton.humanoid is None:
+            continue
+        key = (entity.library_path, model)  # type: ignore[assignment]
+        if key not in done:
+            if model not in models:
+                models[model] = load_model(model, sink, entity.span)
+            loaded = models[model]
+            done[key] = (body_library(library, loaded, sink, entity.span)
+                         if loaded is not None else None)
+        body = done[key]
+        if body is None:
+            return None
+        bodies[entity.name] = body
+    return bodies
 
 
 def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,

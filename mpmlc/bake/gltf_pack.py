@@ -41,14 +41,27 @@ class Accessor:
 class Material:
     name: str
     base_color: tuple[float, float, float, float]
+    metallic: float = 0.0
+    roughness: float = 0.8
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    double_sided: bool = False
+    alpha_mode: str = "OPAQUE"
+    alpha_cutoff: float | None = None
+
+
+@dataclass(eq=False)
+class Primitive:
+    indices: Accessor
+    material: Material
 
 
 @dataclass(eq=False)
 class Mesh:
+    """One mesh: the vertex attributes, shared by its primitives (one per material)."""
+
     name: str
     attributes: dict[str, Accessor]  # POSITION, NORMAL, JOINTS_0, WEIGHTS_0
-    indices: Accessor
-    material: Material
+    primitives: list[Primitive]
 
 
 @dataclass(eq=False)
@@ -125,7 +138,8 @@ def pack(scene: Scene) -> tuple[pygltflib.GLTF2, bytes]:
         walk(root)
     for node in nodes.items:
         if node.mesh is not None:
-            materials(meshes.items[meshes(node.mesh)].material)
+            for primitive in meshes.items[meshes(node.mesh)].primitives:
+                materials(primitive.material)
         if node.skin is not None:
             skins(node.skin)
 
@@ -161,8 +175,9 @@ def pack(scene: Scene) -> tuple[pygltflib.GLTF2, bytes]:
     for mesh in meshes.items:
         attributes = pygltflib.Attributes(**{k: accessor(v) for k, v in mesh.attributes.items()})
         gl_meshes.append(pygltflib.Mesh(name=mesh.name, primitives=[pygltflib.Primitive(
-            attributes=attributes, indices=accessor(mesh.indices),
-            material=materials(mesh.material), mode=pygltflib.TRIANGLES)]))
+            attributes=attributes, indices=accessor(p.indices),
+            material=materials(p.material), mode=pygltflib.TRIANGLES)
+            for p in mesh.primitives]))
     gl_skins = [pygltflib.Skin(name=s.name, inverseBindMatrices=accessor(s.inverse_bind),
                                skeleton=nodes(s.skeleton), joints=[nodes(j) for j in s.joints])
                 for s in skins.items]
@@ -188,9 +203,13 @@ def pack(scene: Scene) -> tuple[pygltflib.GLTF2, bytes]:
         skin=skins(n.skin) if n.skin is not None else None,
         extras=n.extras or {}) for n in nodes.items]
     gl_materials = [pygltflib.Material(
-        name=m.name, doubleSided=False,
+        name=m.name, doubleSided=m.double_sided,
+        emissiveFactor=list(m.emissive) if any(m.emissive) else None,
+        alphaMode=m.alpha_mode if m.alpha_mode != "OPAQUE" else None,
+        alphaCutoff=m.alpha_cutoff,
         pbrMetallicRoughness=pygltflib.PbrMetallicRoughness(
-            baseColorFactor=list(m.base_color), metallicFactor=0.0, roughnessFactor=0.8))
+            baseColorFactor=list(m.base_color), metallicFactor=m.metallic,
+            roughnessFactor=m.roughness))
         for m in materials.items]
     while len(blob) % 4:
         blob.append(0)

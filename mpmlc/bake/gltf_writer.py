@@ -26,12 +26,12 @@ import numpy as np
 import pygltflib
 
 from mpmlc.bake.evaluate import BakedTrack
-from mpmlc.bake.figure import capsule_figure, inverse_bind_matrices
-from mpmlc.bake.gltf_pack import (Accessor, Animation, Channel, Material, Mesh, Node, Scene,
-                                  Skin)
+from mpmlc.bake.figure import capsule_figure
+from mpmlc.bake.gltf_pack import (Accessor, Animation, Channel, Material, Mesh, Node,
+                                  Primitive, Scene, Skin)
 from mpmlc.bake.keys import reduce_rotation_keys, reduce_translation_keys
 from mpmlc.front.model import Entity
-from mpmlc.library.types import Skeleton, SkinnedMesh
+from mpmlc.library.types import MaterialData, Skeleton, SkinnedMesh
 from mpmlc.motion import quat
 from mpmlc.timeline.types import Timeline
 
@@ -81,8 +81,12 @@ def build_joints(skeleton: Skeleton) -> list[Node]:
     return joints
 
 
-def build_material(name: str, mesh: SkinnedMesh) -> Material:
-    return Material(name=name, base_color=tuple(float(c) for c in mesh.base_color))  # type: ignore[arg-type]
+def build_material(material: MaterialData) -> Material:
+    return Material(name=material.name,
+                    base_color=tuple(float(c) for c in material.base_color),  # type: ignore[arg-type]
+                    metallic=material.metallic, roughness=material.roughness,
+                    emissive=material.emissive, double_sided=material.double_sided,
+                    alpha_mode=material.alpha_mode, alpha_cutoff=material.alpha_cutoff)
 
 
 def _unit_normals(mesh: SkinnedMesh) -> np.ndarray:
@@ -119,10 +123,13 @@ def build_mesh(name: str, mesh: SkinnedMesh) -> Mesh:
                              pygltflib.ARRAY_BUFFER),
         "WEIGHTS_0": Accessor(weights.astype(np.float32), "VEC4", pygltflib.ARRAY_BUFFER),
     }
-    return Mesh(name=name, attributes=attributes,
-                indices=Accessor(np.asarray(mesh.indices, dtype=np.uint32), "SCALAR",
-                                 pygltflib.ELEMENT_ARRAY_BUFFER),
-                material=build_material(name, mesh))
+    indices = np.asarray(mesh.indices, dtype=np.uint32)
+    # one primitive per part of the model (each keeps its own material); a morph-target
+    # (viseme) channel would add `targets` to these primitives and `weights` to the node
+    return Mesh(name=name, attributes=attributes, primitives=[
+        Primitive(Accessor(indices[p.first:p.first + p.count], "SCALAR",
+                           pygltflib.ELEMENT_ARRAY_BUFFER), build_material(p.material))
+        for p in mesh.primitives()])
 
 
 def build_skin(name: str, skeleton: Skeleton, joints: list[Node], mesh: SkinnedMesh) -> Skin:
@@ -131,39 +138,11 @@ def build_skin(name: str, skeleton: Skeleton, joints: list[Node], mesh: SkinnedM
                 skeleton=joints[skeleton.root])
 
 
-def model_mesh(entity: Entity, skeleton: Skeleton) -> SkinnedMesh | None:
-    """The skinned mesh of the entity's model resource, rebound to the library's skeleton
-    by joint name; None when there is none or it uses a joint the skeleton lacks."""
-    from mpmlc.diagnostics import Sink, Span
-    from mpmlc.library.skeleton import read_skeleton
-
-    path = entity.model_path
-    if path is None or path.suffix.lower() not in (".glb", ".gltf") or not path.is_file():
-        return None
-    model = read_skeleton(path, 1.0, Sink(), Span(str(path)))
-    if model is None or model.mesh is None:
-        return None
-    index = {name: j for j, name in enumerate(skeleton.names)}
-    used = np.unique(np.asarray(model.mesh.joints)[np.asarray(model.mesh.weights) > 0])
-    if any(model.names[int(j)] not in index for j in used):
-        return None
-    remap = np.array([index.get(name, 0) for name in model.names], dtype=np.int64)
-    inverse = inverse_bind_matrices(skeleton).copy()
-    known = np.array([name in index for name in model.names])
-    inverse[remap[known]] = np.asarray(model.mesh.inverse_bind)[known]
-    mesh = model.mesh
-    return SkinnedMesh(mesh.positions, mesh.normals,
-                       remap[np.asarray(mesh.joints, dtype=np.int64)].astype(np.uint16),
-                       mesh.weights, mesh.indices, inverse, mesh.base_color)
-
-
 def body_mesh(baked: BakedTrack) -> SkinnedMesh:
-    """The character's mesh: the skeleton's own, else the model resource's, else capsules."""
+    """The character's mesh: its skeleton's own (the entity's model, onto which the
+    library was retargeted, or the library's skeleton file), else capsules."""
     skeleton = baked.skeleton
-    if skeleton.mesh is not None:
-        return skeleton.mesh
-    from_model = model_mesh(baked.track.entity, skeleton)
-    return from_model if from_model is not None else capsule_figure(skeleton)
+    return skeleton.mesh if skeleton.mesh is not None else capsule_figure(skeleton)
 
 
 class _Times:

@@ -63,6 +63,8 @@ _TABLE: tuple[tuple[str, str, str, str], ...] = (
     ("S251", "resource-escape", "error", "a resource path that leaves the document folder and every resource folder"),
     ("S252", "bad-library", "error", "the entity's motion library has errors (run lint-phases on it)"),
     ("S253", "no-human-entity", "note", "an entity whose type is not human is a static prop"),
+    ("S254", "bad-model", "error", "an entity's model has no usable skinned skeleton, or the library cannot be retargeted onto it"),
+    ("S255", "retarget-dropped", "note", "bones of the motion library that the entity's model lacks (their motion is dropped)"),
     ("S260", "unused-perception", "note", "a perception that no task starts on"),
     # --- T3xx: the timeline --------------------------------------------------------------
     ("T300", "max-duration", "error", "the timeline runs past --max-duration"),
@@ -78,6 +80,9 @@ _TABLE: tuple[tuple[str, str, str, str], ...] = (
     ("LP001", "library-schema", "error", "the library file is not valid against schema/motion-library.xsd"),
     ("LP002", "footage-unreadable", "error", "a footage file is missing, unreadable, not glTF/BVH, or lacks the named animation"),
     ("LP003", "skeleton-mismatch", "error", "a footage animates a joint the skeleton lacks, or the skeleton is not a tree"),
+    ("LP004", "bone-map", "error", "a bone map names an unknown humanoid bone or joint, names one twice, or leaves a required bone unmapped"),
+    ("LP005", "bad-rest-pose", "error", "a declared rest pose whose footage, frame or time cannot be used"),
+    ("LP006", "bone-map-used", "note", "the humanoid bone map a skeleton was given (lint-phases -v)"),
     ("LP010", "boundary-count", "error", "a sample without exactly n + 1 boundaries for n phases"),
     ("LP011", "boundary-order", "error", "boundaries not strictly increasing, or outside the footage's time range"),
     ("LP012", "short-phase", "warning", "a phase shorter than one frame at 60 fps"),

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mpmlc.diagnostics import Span
+from mpmlc.library.bonemap import BoneMapDecl
 
 
 # Every secondary motion (a breathing or swaying layer) takes these two binding slots,
@@ -75,6 +76,18 @@ class MotionDecl:
 
 
 @dataclass(frozen=True)
+class RestPoseDecl:
+    """Where the body rests between gestures: a frame (or a time) of a footage file
+    (None: the skeleton file), of a glTF animation (None: the first)."""
+
+    footage: str | None
+    animation: str | None
+    frame: int | None
+    time: float | None
+    span: Span
+
+
+@dataclass(frozen=True)
 class LibraryDecl:
     path: Path
     version: str
@@ -83,6 +96,8 @@ class LibraryDecl:
     motions: tuple[MotionDecl, ...]
     span: Span
     skeleton_scale: float = 0.01  # BVH skeleton units to metres (skeletonScale)
+    bone_map: BoneMapDecl | None = None  # <BoneMap>: the skeleton's humanoid bones
+    rest_pose: RestPoseDecl | None = None  # <RestPose>; None: the skeleton's own rest
 
     def motion(self, name: str) -> MotionDecl | None:
         return next((m for m in self.motions if m.name == name), None)

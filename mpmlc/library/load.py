@@ -73,6 +73,12 @@ def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
         skeleton = None
     else:
         skeleton = read_skeleton(skeleton_file, decl.skeleton_scale, sink, decl.span)
+    if skeleton is not None:
+        from mpmlc.library.restpose import apply_rest_pose
+
+        skeleton = apply_rest_pose(decl, skeleton, sink)
+    if skeleton is not None:
+        skeleton = with_humanoid(skeleton, decl, sink)
     loaded = LoadedLibrary(decl, skeleton)
     files: dict[Path, object] = {}
     for motion in decl.motions:
@@ -115,6 +121,34 @@ def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
     return loaded
 
 
+def with_humanoid(skeleton: Skeleton, decl: LibraryDecl, sink: Sink) -> Skeleton | None:
+    """The skeleton with its humanoid map: the library's <BoneMap> (checked: LP004) over
+    the guess from the joint names; a skeleton without a map whose names match no
+    convention stays without one (it can still be baked on itself). LP006 (a note)
+    says which map was used."""
+    import dataclasses
+
+    from mpmlc.library.bonemap import humanoid_map
+    from mpmlc.library.humanoid import guess_map
+
+    label = f"the skeleton {decl.skeleton}"
+    if decl.bone_map is None:
+        guess = guess_map(skeleton.names)
+        if guess.missing():
+            return skeleton
+        found = guess
+    else:
+        mapped = humanoid_map(skeleton.names, decl.bone_map, sink, decl.span, label,
+                              "add <Bone> elements to the library's <BoneMap>")
+        if mapped is None:
+            return None
+        found = mapped
+    sink.note("LP006", f"{label}: humanoid bones by {found.how}: "
+              f"{found.describe(skeleton.names)}", decl.bone_map.span if decl.bone_map
+              else decl.span)
+    return dataclasses.replace(skeleton, humanoid=found)
+
+
 def fit(footage: Footage, skeleton: Skeleton, sample: SampleDecl,
         sink: Sink) -> SampleTrack | None:
     """A footage on every skeleton joint: joints it does not animate keep their rest
@@ -147,7 +181,8 @@ def fit(footage: Footage, skeleton: Skeleton, sample: SampleDecl,
     return SampleTrack(times, rotations, translations)
 
 
-STRUCTURAL = ("LP001", "LP002", "LP003", "LP010", "LP011", "LP020", "LP041")
+STRUCTURAL = ("LP001", "LP002", "LP003", "LP004", "LP005", "LP010", "LP011", "LP020",
+              "LP041")
 
 
 def load_library(path: Path, sink: Sink) -> Library | None:

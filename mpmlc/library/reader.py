@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from mpmlc.diagnostics import Sink, Span
-from mpmlc.library.decl import AdverbDecl, LibraryDecl, MotionDecl, PhaseDecl, SampleDecl
+from mpmlc.library.decl import (AdverbDecl, LibraryDecl, MotionDecl, PhaseDecl, RestPoseDecl,
+                                SampleDecl)
 from mpmlc.xmlsafe import check_encoding, parse, read_bytes
 
 _NUMBER_SPLIT = re.compile(r"[\s,]+")
@@ -178,7 +179,22 @@ def _build(root: Any, path: Path, lines: list[str]) -> LibraryDecl:
         motions.append(MotionDecl(m.get("name"), m.get("kind"), adverbs, phases,
                                   tuple(samples), element_span(file, lines, m),
                                   _bool(m.get("loop"))))
+    bone_map, rest_pose = None, None
+    bone_element = next(root.iterchildren("BoneMap"), None)
+    if bone_element is not None:
+        from mpmlc.front.locate import Locator
+        from mpmlc.front.source import Source
+        from mpmlc.library.bonemap import read_entries
+
+        bone_map = read_entries(bone_element, Locator(Source(file, "\n".join(lines)), root))
+    rest = next(root.iterchildren("RestPose"), None)
+    if rest is not None:
+        rest_pose = RestPoseDecl(rest.get("footage"), rest.get("animation"),
+                                 int(rest.get("frame")) if rest.get("frame") else None,
+                                 float(rest.get("time")) if rest.get("time") else None,
+                                 element_span(file, lines, rest))
     return LibraryDecl(path=path, version=root.get("version"), skeleton=root.get("skeleton"),
                        transition_rate=float(root.get("transitionRate", "0.5")),
                        motions=tuple(motions), span=element_span(file, lines, root),
-                       skeleton_scale=float(root.get("skeletonScale", "0.01")))
+                       skeleton_scale=float(root.get("skeletonScale", "0.01")),
+                       bone_map=bone_map, rest_pose=rest_pose)

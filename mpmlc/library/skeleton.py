@@ -7,14 +7,21 @@ forward kinematics is one pass; a glTF mesh's joint indices are remapped to this
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span
 from mpmlc.library.bvh import BvhFile, bvh_hierarchy
-from mpmlc.library.gltf_footage import (GltfError, GltfFile, ancestors_transform, node_local,
-                                        node_name, read_accessor)
-from mpmlc.library.types import Skeleton, SkinnedMesh
+from mpmlc.library.gltf_footage import (
+    GltfError,
+    GltfFile,
+    ancestors_transform,
+    node_local,
+    node_name,
+    read_accessor,
+)
+from mpmlc.library.types import MaterialData, MeshPart, Skeleton, SkinnedMesh
 from mpmlc.motion import quat
 
 LEAF_LENGTH = 0.05  # metres, a leaf without a bone of its own (motion.md section 1)
@@ -163,50 +170,75 @@ def _parents_first(joints: list[int], parent: dict[int, int | None]) -> list[int
     return order
 
 
+def _material(gf: GltfFile, index: Any) -> MaterialData:
+    """A primitive's material factors (the glTF defaults where a factor is absent)."""
+    materials = gf.doc.materials or []
+    if not isinstance(index, int) or not 0 <= index < len(materials):
+        return MaterialData("default", (1.0, 1.0, 1.0, 1.0), 1.0, 1.0)
+    m = materials[index]
+    pbr = m.pbrMetallicRoughness
+
+    def number(value: Any, default: float) -> float:
+        return float(value) if isinstance(value, (int, float)) and np.isfinite(value) \
+            else default
+
+    color = getattr(pbr, "baseColorFactor", None)
+    emissive = m.emissiveFactor
+    return MaterialData(
+        name=str(m.name or f"material_{index}"),
+        base_color=(tuple(number(c, 1.0) for c in color)  # type: ignore[arg-type]
+                    if isinstance(color, list) and len(color) == 4 else (1.0, 1.0, 1.0, 1.0)),
+        metallic=number(getattr(pbr, "metallicFactor", None), 1.0),
+        roughness=number(getattr(pbr, "roughnessFactor", None), 1.0),
+        emissive=(tuple(number(c, 0.0) for c in emissive)  # type: ignore[arg-type]
+                  if isinstance(emissive, list) and len(emissive) == 3 else (0.0, 0.0, 0.0)),
+        double_sided=bool(m.doubleSided),
+        alpha_mode=m.alphaMode if m.alphaMode in ("OPAQUE", "MASK", "BLEND") else "OPAQUE",
+        alpha_cutoff=(number(m.alphaCutoff, 0.5) if m.alphaMode == "MASK" else None))
+
+
 def _mesh(gf: GltfFile, skin_index: int, skin: object, remap: np.ndarray,
           count: int) -> SkinnedMesh | None:
+    """Every triangle primitive of every mesh node bound to the skin, one part each
+    (with its material), in node and primitive order."""
     nodes = gf.doc.nodes or []
     meshes = gf.doc.meshes or []
-    mesh_node = next((n for n in nodes if n.skin == skin_index and n.mesh is not None), None)
-    if mesh_node is None or not isinstance(mesh_node.mesh, int) or \
-            not 0 <= mesh_node.mesh < len(meshes):
-        return None
-    parts = {"positions": [], "normals": [], "joints": [], "weights": [], "indices": []}
-    base = 0
-    color = (0.8, 0.6, 0.5, 1.0)
-    for k, prim in enumerate(meshes[mesh_node.mesh].primitives or []):
-        attrs = prim.attributes
-        if (prim.mode not in (None, 4) or attrs.POSITION is None or attrs.JOINTS_0 is None
-                or attrs.WEIGHTS_0 is None):
-            continue
-        what = f"mesh {mesh_node.mesh} primitive {k}"
-        pos = read_accessor(gf, attrs.POSITION, what)
-        nv = len(pos)
-        nor = read_accessor(gf, attrs.NORMAL, what) if attrs.NORMAL is not None else None
-        jnt = read_accessor(gf, attrs.JOINTS_0, what).astype(np.int64)
-        wgt = read_accessor(gf, attrs.WEIGHTS_0, what)
-        idx = (read_accessor(gf, prim.indices, what)[:, 0].astype(np.int64)
-               if prim.indices is not None else np.arange(nv))
-        if (pos.shape[1] != 3 or jnt.shape != (nv, 4) or wgt.shape != (nv, 4)
-                or (nor is not None and nor.shape != (nv, 3))):
-            raise GltfError(f"{what}: attribute shapes do not match")
-        if not np.all(np.isfinite(pos)) or not np.all(np.isfinite(wgt)):
-            raise GltfError(f"{what}: NaN or infinite vertex data")
-        if (jnt.size and (jnt.min() < 0 or jnt.max() >= len(remap))) or \
-                (idx.size and (idx.min() < 0 or idx.max() >= nv)):
-            raise GltfError(f"{what}: joint or vertex indices out of range")
-        parts["positions"].append(pos)
-        parts["normals"].append(nor if nor is not None else np.zeros((nv, 3)))
-        parts["joints"].append(remap[jnt])
-        parts["weights"].append(wgt)
-        parts["indices"].append(idx + base)
-        base += nv
-        if k == 0 and isinstance(prim.material, int) and \
-                0 <= prim.material < len(gf.doc.materials or []):
-            pbr = gf.doc.materials[prim.material].pbrMetallicRoughness
-            factor = getattr(pbr, "baseColorFactor", None)
-            if factor is not None and len(factor) == 4:
-                color = tuple(float(c) for c in factor)  # type: ignore[assignment]
+    mesh_nodes = [n.mesh for n in nodes if n.skin == skin_index and isinstance(n.mesh, int)
+                  and 0 <= n.mesh < len(meshes)]
+    parts: dict[str, list[np.ndarray]] = {"positions": [], "normals": [], "joints": [],
+                                          "weights": [], "indices": []}
+    pieces: list[MeshPart] = []
+    base = first = 0
+    for mesh_index in mesh_nodes:
+        for k, prim in enumerate(meshes[mesh_index].primitives or []):
+            attrs = prim.attributes
+            if (prim.mode not in (None, 4) or attrs.POSITION is None or attrs.JOINTS_0 is None
+                    or attrs.WEIGHTS_0 is None):
+                continue
+            what = f"mesh {mesh_index} primitive {k}"
+            pos = read_accessor(gf, attrs.POSITION, what)
+            nv = len(pos)
+            nor = read_accessor(gf, attrs.NORMAL, what) if attrs.NORMAL is not None else None
+            jnt = read_accessor(gf, attrs.JOINTS_0, what).astype(np.int64)
+            wgt = read_accessor(gf, attrs.WEIGHTS_0, what)
+            idx = (read_accessor(gf, prim.indices, what)[:, 0].astype(np.int64)
+                   if prim.indices is not None else np.arange(nv))
+            if (pos.shape[1] != 3 or jnt.shape != (nv, 4) or wgt.shape != (nv, 4)
+                    or (nor is not None and nor.shape != (nv, 3))):
+                raise GltfError(f"{what}: attribute shapes do not match")
+            if not np.all(np.isfinite(pos)) or not np.all(np.isfinite(wgt)):
+                raise GltfError(f"{what}: NaN or infinite vertex data")
+            if (jnt.size and (jnt.min() < 0 or jnt.max() >= len(remap))) or \
+                    (idx.size and (idx.min() < 0 or idx.max() >= nv)):
+                raise GltfError(f"{what}: joint or vertex indices out of range")
+            parts["positions"].append(pos)
+            parts["normals"].append(nor if nor is not None else np.zeros((nv, 3)))
+            parts["joints"].append(remap[jnt])
+            parts["weights"].append(wgt)
+            parts["indices"].append(idx + base)
+            pieces.append(MeshPart(first, int(idx.size), _material(gf, prim.material)))
+            base += nv
+            first += int(idx.size)
     if not parts["positions"]:
         return None
     inverse = np.tile(np.eye(4).T.reshape(16), (count, 1))
@@ -220,7 +252,8 @@ def _mesh(gf: GltfFile, skin_index: int, skin: object, remap: np.ndarray,
     return SkinnedMesh(cat["positions"].astype(np.float32), cat["normals"].astype(np.float32),
                        cat["joints"].astype(np.uint16), cat["weights"].astype(np.float32),
                        cat["indices"].astype(np.uint32),
-                       inverse.reshape(count, 4, 4).astype(np.float32), color)
+                       inverse.reshape(count, 4, 4).astype(np.float32),
+                       pieces[0].material.base_color, tuple(pieces))
 
 
 def read_skeleton(path: Path, scale: float, sink: Sink, span: Span,

@@ -13,7 +13,31 @@ from pathlib import Path
 import numpy as np
 
 from mpmlc.library.decl import LibraryDecl, MotionDecl
+from mpmlc.library.humanoid import HumanoidMap
 from mpmlc.motion.blend import SampleTrack
+
+
+@dataclass(frozen=True)
+class MaterialData:
+    """A glTF material's factors, copied into the bake (textures are not carried)."""
+
+    name: str
+    base_color: tuple[float, float, float, float] = (0.8, 0.6, 0.5, 1.0)
+    metallic: float = 0.0
+    roughness: float = 0.8
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    double_sided: bool = False
+    alpha_mode: str = "OPAQUE"
+    alpha_cutoff: float | None = None
+
+
+@dataclass(frozen=True)
+class MeshPart:
+    """One primitive of a mesh: ``indices[first:first + count]`` with its material."""
+
+    first: int
+    count: int
+    material: MaterialData
 
 
 @dataclass(frozen=True)
@@ -22,8 +46,9 @@ class SkinnedMesh:
 
     positions/normals (V, 3) float32, joints (V, 4) uint16 (skeleton joint indices),
     weights (V, 4) float32, indices (I,) uint32, inverse_bind (J, 4, 4) float32
-    column-major as glTF stores them, material: a glTF pbrMetallicRoughness base colour
-    per primitive is enough for the bundled character.
+    column-major as glTF stores them; parts: the primitives, each with its material, in
+    the order of the model file (empty: one primitive of `base_color`, for the capsule
+    figure and synthetic meshes).
     """
 
     positions: np.ndarray
@@ -33,6 +58,11 @@ class SkinnedMesh:
     indices: np.ndarray
     inverse_bind: np.ndarray
     base_color: tuple[float, float, float, float] = (0.8, 0.6, 0.5, 1.0)
+    parts: tuple[MeshPart, ...] = ()
+
+    def primitives(self) -> tuple[MeshPart, ...]:
+        return self.parts or (MeshPart(0, int(self.indices.shape[0]),
+                                       MaterialData("body", self.base_color)),)
 
 
 @dataclass(frozen=True)
@@ -40,7 +70,11 @@ class Skeleton:
     """A joint tree. parents[j] < j is not required; parents[root] == -1.
 
     names: J joint names; parents (J,) int64; rest_translations (J, 3);
-    rest_rotations (J, 4) xyzw; limb_lengths (J,) metres (motion.md section 1).
+    rest_rotations (J, 4) xyzw, where the body rests between gestures; limb_lengths (J,)
+    metres (motion.md section 1); bind_rotations (J, 4): the pose the file's skeleton is
+    built in (what retargeting compares), when a declared rest pose or a retargeted one
+    differs from it (None: the same as rest_rotations); humanoid: which joint plays each
+    humanoid bone, once known.
     """
 
     names: tuple[str, ...]
@@ -50,6 +84,12 @@ class Skeleton:
     limb_lengths: np.ndarray
     mesh: SkinnedMesh | None = None
     source: Path | None = None
+    bind_rotations: np.ndarray | None = None
+    humanoid: HumanoidMap | None = None
+
+    @property
+    def bind(self) -> np.ndarray:
+        return self.rest_rotations if self.bind_rotations is None else self.bind_rotations
 
     def index(self, name: str) -> int:
         return self.names.index(name)

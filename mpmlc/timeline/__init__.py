@@ -11,6 +11,8 @@ the bit. Returns None when an error makes the timeline meaningless (T300-T302, T
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -69,9 +71,12 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
     return ok
 
 
-def build_timeline(document: Document, libraries: dict[Path, Library],
+def build_timeline(document: Document, libraries: Mapping[Path | str, Library],
                    options: "TimelineOptions", sink: Sink) -> Timeline | None:
-    """Simulate `document` with the outside `options.events`; None on a timeline error."""
+    """Simulate `document` with the outside `options.events`; None on a timeline error.
+
+    `libraries`: by library path, and by entity name for an entity whose library was
+    retargeted onto its own model (that one wins)."""
     from mpmlc.timeline.scheduler import plan
 
     declared = {p.name for p in document.perceptions}

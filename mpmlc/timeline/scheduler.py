@@ -249,8 +249,10 @@ class Scheduler:
         self.bodies: dict[str, Body] = {}
         listener = Listener(self._gesture_ended, self._phase_started, self.events.append)
         for e in document.entities:
-            if e.animated and e.library_path is not None and e.library_path in libraries:
-                self.bodies[e.name] = Body(e.name, libraries[e.library_path], self.stores[e.name],
+            # by entity name: the library retargeted onto the entity's own model
+            library = libraries.get(e.name, libraries.get(e.library_path))
+            if e.animated and e.library_path is not None and library is not None:
+                self.bodies[e.name] = Body(e.name, library, self.stores[e.name],
                                            listener, max_duration + 1.0)
         self.tasks_by_perception: dict[str, list[Task]] = {}
         for task in document.tasks:

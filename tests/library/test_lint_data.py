@@ -29,7 +29,10 @@ def expected(path: Path) -> set[tuple[str, int]]:
 def test_lint_finds_exactly_the_marked_codes(path: Path) -> None:
     sink = Sink()
     lint_library(path, sink)
-    got = {(d.code, d.span.line) for d in sink.diagnostics}
+    marked = {code for code, _ in expected(path)}
+    # notes (LP006, the bone map used) count where a library marks them
+    got = {(d.code, d.span.line) for d in sink.diagnostics
+           if d.severity.value != "note" or d.code in marked}
     assert got == expected(path), [str(d) for d in sink.diagnostics]
     assert all(d.span.file == str(path) for d in sink.diagnostics)
 
@@ -45,7 +48,7 @@ def test_every_lp_rule_has_a_broken_library() -> None:
 def test_clean_libraries_load(name: str) -> None:
     sink = Sink()
     library = load_library(DATA / name, sink)
-    assert library is not None and not sink.diagnostics
+    assert library is not None and not sink.errors and not sink.warnings
     wave = library.motions["wave"]
     joints = len(library.skeleton.names)
     assert joints == len(footage_gen.JOINTS)

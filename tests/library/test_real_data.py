@@ -178,7 +178,7 @@ def test_a_library_of_real_motion_capture_lints_and_loads(tmp_path: Path) -> Non
     lint_library(lib, sink)
     assert not sink.errors, [d.message for d in sink.errors]
     codes = {d.code for d in sink.diagnostics}
-    assert codes <= {"LP002", "LP033"}  # the frame-count quirk; mocap starts mid-pose
+    assert codes <= {"LP002", "LP006", "LP033"}  # frame-count quirk, mid-pose starts, the map note
     library = load_library(lib, Sink())
     assert library is not None and len(library.skeleton.names) == 23
     talk = library.motions["talk"]

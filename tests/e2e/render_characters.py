@@ -1,0 +1,129 @@
+"""Pictures for docs/characters.md: the girl and RiggedFigure saying hello side by side.
+
+    .venv/bin/python tests/e2e/render_characters.py [OUT_DIR]   (default docs/images/characters)
+
+Bakes a two-agent document (the bundled girl, and the Khronos RiggedFigure with the bone
+map of samples/presentations/RiggedFigure/, © Cesium, CC-BY 4.0) where both play
+`hello`, then renders moments of it in Blender (headless, Workbench; this same file run
+inside Blender) -> ``hello_<n>.png`` and the strip ``hello_frames.png``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+try:
+    import bpy  # type: ignore[import-not-found]
+except ImportError:
+    bpy = None
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, HERE)
+
+DOCUMENT = """<?xml version="1.0" encoding="UTF-8"?>
+<MPML3D version="1.0">
+  <Head>
+    <Scene name="Hello">
+      <Entity type="human" name="yuki" resourcePath="girl">
+        <Property name="position">-0.55 0 0</Property>
+      </Entity>
+      <Entity type="human" name="robo" resourcePath="RiggedFigure">
+        <Property name="position">0.55 0 0</Property>
+      </Entity>
+    </Scene>
+  </Head>
+  <Body startImmediately="girl figure">
+    <Task name="girl" priority="0">
+      <Action>yuki.gesture("hello")</Action>
+    </Task>
+    <Task name="figure" priority="0">
+      <Action>robo.gesture("hello")</Action>
+    </Task>
+  </Body>
+</MPML3D>
+"""
+MOMENTS = (0.0, 0.6, 1.2, 1.8, 2.7)
+
+
+def bake_document(folder: str) -> str:
+    from pathlib import Path
+
+    from mpmlc.diagnostics import Sink
+    from mpmlc.pipeline import BakeOptions, FrontOptions, bake
+
+    shutil.copytree(os.path.join(REPO, "samples", "presentations", "RiggedFigure"),
+                    os.path.join(folder, "RiggedFigure"))
+    doc = os.path.join(folder, "hello.mpml")
+    with open(doc, "w", encoding="utf-8") as f:
+        f.write(DOCUMENT)
+    glb = os.path.join(folder, "hello.glb")
+    sink = Sink()
+    assert bake(Path(doc), FrontOptions(), BakeOptions(Path(glb)), sink) is not None, \
+        sink.diagnostics
+    return glb
+
+
+def main() -> None:
+    out = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else
+                          os.path.join(REPO, "docs", "images", "characters"))
+    os.makedirs(out, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        glb = bake_document(tmp)
+        spec = os.path.join(tmp, "jobs.json")
+        with open(spec, "w", encoding="utf-8") as f:
+            json.dump({"glb": glb, "out": out, "fps": 30, "moments": MOMENTS}, f)
+        from e2e_support import client_env
+
+        subprocess.run(["blender", "-b", "--factory-startup", "-P", os.path.abspath(__file__),
+                        "--", spec], check=True, env=client_env(shutil.which("blender") or "blender"))
+
+
+def blender_main() -> None:
+    import math
+
+    import numpy
+
+    from render_docs import strip
+
+    numpy.bool = bool  # Debian's Blender 3.4 glTF importer still uses numpy.bool
+    spec = json.load(open(sys.argv[sys.argv.index("--") + 1], encoding="utf-8"))
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    sc.render.fps = spec["fps"]
+    bpy.ops.import_scene.gltf(filepath=spec["glb"])
+    cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
+    cam.data.lens = 40
+    sc.collection.objects.link(cam)
+    sc.camera = cam
+    cam.location, cam.rotation_euler = (0.0, -4.4, 1.05), (math.radians(87), 0, 0)
+    sc.render.engine = "BLENDER_WORKBENCH"
+    sc.display.shading.light = "STUDIO"
+    sc.display.shading.color_type = "MATERIAL"
+    sc.display.shading.show_shadows = True
+    sc.display.shading.show_object_outline = True
+    sc.world = bpy.data.worlds.new("w")
+    sc.render.resolution_x, sc.render.resolution_y = 420, 380
+    sc.render.resolution_percentage = 100
+    bpy.ops.mesh.primitive_plane_add(size=6, location=(0, 0, 0))
+    paths = []
+    for i, t in enumerate(spec["moments"]):
+        frame = t * spec["fps"]
+        sc.frame_set(int(math.floor(frame)), subframe=frame - math.floor(frame))
+        path = os.path.join(spec["out"], f"hello_{i}.png")
+        sc.render.filepath = path
+        bpy.ops.render.render(write_still=True)
+        paths.append(path)
+    strip(paths, os.path.join(spec["out"], "hello_frames.png"))
+
+
+if __name__ == "__main__":
+    if bpy is None:
+        main()
+    else:
+        blender_main()
