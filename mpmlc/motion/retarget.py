@@ -9,6 +9,8 @@ its *world-space* rotation relative to its rest, expressed in the target's rest:
   ``T_w0`` the bind (rest) world rotations;
 - ``G``: the rotation between the two bodies' frames (up: hips to head; across: right to
   left upper arm), so a skeleton that faces another way still raises its arm forward;
+  the motion is also turned back by ``H``, the heading (yaw about up) of the source's
+  resting pose, so that a capture taken facing any way rests facing forward;
 - ``A_j``: the shortest arc taking the target bone's rest direction (towards its
   humanoid child) onto the source bone's (through ``G``): this makes a T-pose target
   follow an A-pose source, whatever either's bone-local axes are. A bone without a
@@ -222,7 +224,9 @@ def plan_retarget(source: Skel, target: Skel, source_rest: np.ndarray,
         return body_frame(pos[bones["head"]] - pos[bones["hips"]],
                           pos[bones["leftUpperArm"]] - pos[bones["rightUpperArm"]])
 
-    g = quat.multiply(frame(target.bones, t_pos), quat.inverse(frame(source.bones, s_pos)))
+    source_frame = frame(source.bones, s_pos)
+    g = quat.multiply(frame(target.bones, t_pos), quat.inverse(source_frame))
+    heading = _heading(source, s_world, source_frame, source_rest)
     names = [b for b in source.bones if b in target.bones]
     names.sort(key=lambda b: int(target.bones[b]))
     align: dict[str, np.ndarray] = {}
@@ -252,11 +256,32 @@ def plan_retarget(source: Skel, target: Skel, source_rest: np.ndarray,
                                np.asarray(source_rest, dtype=np.float64)[None],
                                np.asarray(source_rest_root, dtype=np.float64)[None])[0]
     t_root = int(np.flatnonzero(np.asarray(target.parents) < 0)[0])
-    return RetargetPlan(pairs, g, after.reshape(-1, 4), np.asarray(source.parents),
+    # the motion is turned by the rest pose's heading too (G H^-1): the body faces
+    # forward when it rests, wherever the actor faced in the capture
+    turn = quat.multiply(g, quat.inverse(heading))
+    return RetargetPlan(pairs, turn, after.reshape(-1, 4), np.asarray(source.parents),
                         np.asarray(source.translations), chain, np.asarray(target.parents),
                         np.asarray(target.rotations), t_root,
                         np.asarray(target.translations[t_root], dtype=np.float64),
                         reference, scale)
+
+
+def _heading(source: Skel, bind_world: np.ndarray, source_frame: np.ndarray,
+             source_rest: np.ndarray) -> np.ndarray:
+    """H: the turn about the body's up axis from the source's bind pose to its resting
+    pose (the yaw of the hips; identity when the body rests as it was built)."""
+    hips = source.bones["hips"]
+    rest_world = world_rotations(source.parents, np.asarray(source_rest, dtype=np.float64))
+    turned = quat.multiply(rest_world[hips], quat.inverse(bind_world[hips]))
+    up = quat.rotate(source_frame, np.array([0.0, 1.0, 0.0]))
+    forward = quat.rotate(source_frame, np.array([0.0, 0.0, 1.0]))
+    seen = quat.rotate(turned, forward)
+    seen = seen - np.dot(seen, up) * up
+    if np.linalg.norm(seen) < 1e-6:  # lying face down or up: no heading to take
+        return quat.identity()
+    seen = _unit(seen)
+    angle = np.arctan2(np.dot(np.cross(forward, seen), up), np.dot(forward, seen))
+    return np.concatenate([up * np.sin(angle / 2.0), [np.cos(angle / 2.0)]])
 
 
 def _depth(parents: np.ndarray, j: int) -> int:
