@@ -65,6 +65,7 @@ _TABLE: tuple[tuple[str, str, str, str], ...] = (
     ("S253", "no-human-entity", "note", "an entity whose type is not human is a static prop"),
     ("S254", "bad-model", "error", "an entity's model has no usable skinned skeleton, or the library cannot be retargeted onto it"),
     ("S255", "retarget-dropped", "note", "bones of the motion library that the entity's model lacks (their motion is dropped)"),
+    ("S256", "textures-dropped", "note", "the textures of an entity's model are not carried into the bake (their factors are)"),
     ("S260", "unused-perception", "note", "a perception that no task starts on"),
     # --- T3xx: the timeline --------------------------------------------------------------
     ("T300", "max-duration", "error", "the timeline runs past --max-duration"),

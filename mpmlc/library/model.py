@@ -40,6 +40,15 @@ def load_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
                    hint="export the character as glTF with its armature and skinned mesh "
                         "(docs/characters.md)")
         return None
+    textured = [str(m.name or i) for i, m in enumerate(gf.doc.materials or [])  # type: ignore[union-attr]
+                if m.normalTexture or m.emissiveTexture or m.occlusionTexture
+                or (m.pbrMetallicRoughness is not None
+                    and (m.pbrMetallicRoughness.baseColorTexture
+                         or m.pbrMetallicRoughness.metallicRoughnessTexture))]
+    if textured:
+        sink.note("S256", f"the model's textures are not carried into the bake (materials "
+                  f"{', '.join(textured[:6])}): their colour and roughness factors are",
+                  span, hint="bake colours into the materials' factors for now")
     sidecar = sidecar_path(path)
     decl = read_sidecar(sidecar, sink) if sidecar.is_file() else None
     if sidecar.is_file() and decl is None:

@@ -129,6 +129,34 @@ def bench_bake(tmp: Path, minutes: int, repeat: int) -> float:
     return wall
 
 
+def bench_retargeted(tmp: Path, minutes: int, repeat: int) -> None:
+    """The same presentation on the test character of tests/retarget (Mixamo names, other
+    proportions and bone axes, T-pose), the girl's library retargeted onto it, against
+    the girl: runs in pairs (girl, character), the ratio per pair, medians reported."""
+    from tests.retarget.character_gen import write_glb
+
+    (tmp / "tester").mkdir(exist_ok=True)
+    write_glb(tmp / "tester" / "tester.glb")
+    girl = write(tmp / f"girl_{minutes}min.mpml", long_presentation(minutes))
+    other = write(tmp / f"retargeted_{minutes}min.mpml", long_presentation(minutes, "tester"))
+    walls, cpus, wall_ratio, cpu_ratio = [], [], [], []
+    for _ in range(max(repeat, 1)):
+        g_wall, _, g_code, g_cpu = run_cli("bake", str(girl), "-o", str(tmp / "g.glb"))
+        wall, peak, code, cpu = run_cli("bake", str(other), "-o", str(tmp / "r.glb"))
+        if g_code or code:
+            raise SystemExit("a bake of the retargeting benchmark failed")
+        walls.append(wall)
+        cpus.append(cpu)
+        wall_ratio.append(wall / g_wall)
+        cpu_ratio.append(cpu / g_cpu)
+    tag = f"bake_{minutes}min_retargeted"
+    emit(f"{tag}_cli_wall", statistics.median(walls), "s")
+    emit(f"{tag}_cli_cpu", statistics.median(cpus), "s")
+    emit(f"{tag}_cli_peak_rss", peak, "MB")
+    emit(f"{tag}_over_girl_wall", statistics.median(wall_ratio), "x")
+    emit(f"{tag}_over_girl_cpu", statistics.median(cpu_ratio), "x")
+
+
 def bench_validate(tmp: Path, runs: int) -> None:
     small = ROOT / "samples" / "presentations" / "showroom.mpml"
     wall, _, cpu = median_cli(runs, "validate", str(small))
@@ -192,7 +220,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--only", choices=("bake", "validate", "lint", "reference"))
+    parser.add_argument("--only", choices=("bake", "retarget", "validate", "lint",
+                                           "reference"))
     args = parser.parse_args()
     repeat = 1 if args.quick else args.repeat
     with tempfile.TemporaryDirectory(prefix="mpmlc-bench-") as folder:
@@ -201,6 +230,8 @@ def main() -> None:
             ten = bench_bake(tmp, 10, repeat)
             twenty = bench_bake(tmp, 20, repeat)
             emit("bake_20min_over_10min", twenty / ten, "x")
+        if args.only in (None, "retarget"):
+            bench_retargeted(tmp, 10, 5 if repeat > 1 else 1)
         if args.only in (None, "validate"):
             bench_validate(tmp, 5 if args.quick else 9)
         if args.only in (None, "lint"):

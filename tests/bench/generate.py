@@ -14,8 +14,8 @@ _GESTURES = ('"beat"', '"show_size"', '"point"', '"shrug"', '"hello", 1.0', '"be
 _AGENTS = ("yuki", "ken")
 
 
-def _entity(name: str, x: float) -> str:
-    return f"""    <Entity type="human" name="{name}" resourcePath="girl">
+def _entity(name: str, x: float, model: str = "girl") -> str:
+    return f"""    <Entity type="human" name="{name}" resourcePath="{model}">
       <Property name="position">{x:.1f}, 0, 0</Property>
       <Property name="speech_rate">160</Property>
       <StateParameter name="extraversion" type="float" min="0" max="1" default="0.5">
@@ -50,9 +50,10 @@ def _agent_task(agent: str, minutes: float) -> str:
     return "\n".join(lines) + "\n"
 
 
-def long_presentation(minutes: float) -> str:
-    """Two agents on the bundled character, side by side, for `minutes` minutes."""
-    entities = "".join(_entity(a, 0.8 * i - 0.4) for i, a in enumerate(_AGENTS))
+def long_presentation(minutes: float, model: str = "girl") -> str:
+    """Two agents on the bundled character (or on `model`, which the bundled library is
+    then retargeted onto), side by side, for `minutes` minutes."""
+    entities = "".join(_entity(a, 0.8 * i - 0.4, model) for i, a in enumerate(_AGENTS))
     tasks = "".join(_agent_task(a, minutes) for a in _AGENTS)
     start = " ".join(f"talk_{a}" for a in _AGENTS)
     return f"""<?xml version="1.0" encoding="UTF-8"?>

@@ -11,7 +11,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bake"))
 
 # scripts run by the clients, not test modules (bpy exists only inside Blender)
-collect_ignore = ["blender_import.py", "render_docs.py"]
+collect_ignore = ["blender_import.py", "render_docs.py", "render_characters.py"]
 
 
 @pytest.fixture(scope="session")

@@ -4,8 +4,8 @@
 
 Bakes a two-agent document (the bundled girl, and the Khronos RiggedFigure with the bone
 map of samples/presentations/RiggedFigure/, © Cesium, CC-BY 4.0) where both play
-`hello`, then renders moments of it in Blender (headless, Workbench; this same file run
-inside Blender) -> ``hello_<n>.png`` and the strip ``hello_frames.png``.
+`hello`, then renders moments of it (0, 0.6, 1.2, 1.8, 2.7 s) in Blender (headless,
+Workbench; this same file run inside Blender) -> the strip ``hello_frames.png``.
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ def main() -> None:
         glb = bake_document(tmp)
         spec = os.path.join(tmp, "jobs.json")
         with open(spec, "w", encoding="utf-8") as f:
-            json.dump({"glb": glb, "out": out, "fps": 30, "moments": MOMENTS}, f)
+            json.dump({"glb": glb, "out": out, "frames": tmp, "fps": 30, "moments": MOMENTS}, f)
         from e2e_support import client_env
 
         subprocess.run(["blender", "-b", "--factory-startup", "-P", os.path.abspath(__file__),
@@ -115,7 +115,7 @@ def blender_main() -> None:
     for i, t in enumerate(spec["moments"]):
         frame = t * spec["fps"]
         sc.frame_set(int(math.floor(frame)), subframe=frame - math.floor(frame))
-        path = os.path.join(spec["out"], f"hello_{i}.png")
+        path = os.path.join(spec["frames"], f"hello_{i}.png")
         sc.render.filepath = path
         bpy.ops.render.render(write_still=True)
         paths.append(path)
