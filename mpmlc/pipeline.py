@@ -88,7 +88,7 @@ def entity_bodies(document: Document, libraries: dict[Path, "Library"],
     A model the entity names must be able to play the library (else S254); the bundled
     girl, given to an entity that names no model, plays a library only when its skeleton
     is humanoid, and the library's own skeleton is the body otherwise."""
-    from mpmlc.library.model import body_library, load_model, same_file
+    from mpmlc.library.model import body_for, same_file
 
     bodies: dict[str, Library] = {}
     models: dict[Path, Skeleton | None] = {}
@@ -107,11 +107,7 @@ def entity_bodies(document: Document, libraries: dict[Path, "Library"],
             continue
         key = (entity.library_path, model)  # type: ignore[assignment]
         if key not in done:
-            if model not in models:
-                models[model] = load_model(model, sink, entity.span)
-            loaded = models[model]
-            done[key] = (body_library(library, loaded, sink, entity.span)
-                         if loaded is not None else None)
+            done[key] = body_for(library, model, models, sink, entity.span)
         body = done[key]
         if body is None:
             return None

@@ -18,15 +18,14 @@ from pathlib import Path
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span
+from mpmlc.library.gltf_footage import GltfFile
 from mpmlc.library.types import Library, Skeleton
 from mpmlc.motion.blend import SampleTrack
 from mpmlc.motion.retarget import RetargetPlan, Skel, plan_retarget
 
 
-def load_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
-    """The model's skeleton with its mesh and humanoid map; None with S254 (or LP004 in
-    its bone map) when it cannot be a body."""
-    from mpmlc.library.bonemap import humanoid_map, read_sidecar, sidecar_path
+def read_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
+    """The model's skeleton with its mesh (no humanoid map yet); None with S254."""
     from mpmlc.library.gltf_footage import open_gltf
     from mpmlc.library.skeleton import skeleton_from_gltf
 
@@ -40,15 +39,34 @@ def load_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
                    hint="export the character as glTF with its armature and skinned mesh "
                         "(docs/characters.md)")
         return None
-    textured = [str(m.name or i) for i, m in enumerate(gf.doc.materials or [])  # type: ignore[union-attr]
-                if m.normalTexture or m.emissiveTexture or m.occlusionTexture
-                or (m.pbrMetallicRoughness is not None
-                    and (m.pbrMetallicRoughness.baseColorTexture
-                         or m.pbrMetallicRoughness.metallicRoughnessTexture))]
-    if textured:
-        sink.note("S256", f"the model's textures are not carried into the bake (materials "
-                  f"{', '.join(textured[:6])}): their colour and roughness factors are",
-                  span, hint="bake colours into the materials' factors for now")
+    _note_textures(gf, sink, span)
+    return skeleton
+
+
+def same_rig(model: Skeleton, library: Library) -> Library | None:
+    """The library played on `model` by joint name, when the model is a rig of the
+    library's own skeleton (the same joint names and tree): no humanoid map needed."""
+    source = library.skeleton
+    if model.names != source.names or not np.array_equal(model.parents, source.parents):
+        return None
+    body = dataclasses.replace(model, rest_rotations=source.rest_rotations,
+                               bind_rotations=model.bind, humanoid=source.humanoid)
+    return Library(library.decl, body, library.motions)
+
+
+def load_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
+    """The model's skeleton with its mesh and humanoid map; None with S254 (or LP004 in
+    its bone map) when it cannot be a body."""
+    skeleton = read_model(path, sink, span)
+    if skeleton is None:
+        return None
+    return with_map(skeleton, path, sink, span)
+
+
+def with_map(skeleton: Skeleton, path: Path, sink: Sink, span: Span) -> Skeleton | None:
+    """The model with its humanoid map: its sidecar bone map over the guess."""
+    from mpmlc.library.bonemap import humanoid_map, read_sidecar, sidecar_path
+
     sidecar = sidecar_path(path)
     decl = read_sidecar(sidecar, sink) if sidecar.is_file() else None
     if sidecar.is_file() and decl is None:
@@ -59,6 +77,19 @@ def load_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
     if found is None:
         return None
     return dataclasses.replace(skeleton, humanoid=found)
+
+
+def _note_textures(gf: GltfFile, sink: Sink, span: Span) -> None:
+    doc = gf.doc
+    textured = [str(m.name or i) for i, m in enumerate(doc.materials or [])
+                if m.normalTexture or m.emissiveTexture or m.occlusionTexture
+                or (m.pbrMetallicRoughness is not None
+                    and (m.pbrMetallicRoughness.baseColorTexture
+                         or m.pbrMetallicRoughness.metallicRoughnessTexture))]
+    if textured:
+        sink.note("S256", f"the model's textures are not carried into the bake (materials "
+                  f"{', '.join(textured[:6])}): their colour and roughness factors are",
+                  span, hint="bake colours into the materials' factors for now")
 
 
 def _skel(skeleton: Skeleton) -> Skel:
@@ -115,6 +146,28 @@ def body_library(library: Library, model: Skeleton, sink: Sink, span: Span) -> L
     motions = {name: dataclasses.replace(m, tracks=_retarget_tracks(plan, m.tracks))
                for name, m in library.motions.items()}
     return Library(library.decl, body, motions)
+
+
+def body_for(library: Library, path: Path, models: dict[Path, Skeleton | None], sink: Sink,
+             span: Span) -> Library | None:
+    """The library as the model at `path` plays it: by joint name when the model rigs the
+    library's own skeleton, else retargeted through both humanoid maps. `models` caches
+    the models read so far (None: it failed, already reported)."""
+    if path not in models:
+        models[path] = read_model(path, sink, span)
+    model = models[path]
+    if model is None:
+        return None
+    direct = same_rig(model, library)
+    if direct is not None:
+        return direct
+    if model.humanoid is None:
+        mapped = with_map(model, path, sink, span)
+        if mapped is None:
+            models[path] = None
+            return None
+        models[path] = model = mapped
+    return body_library(library, model, sink, span)
 
 
 def same_file(a: Path | None, b: Path | None) -> bool:

@@ -88,11 +88,11 @@ def blender_main() -> None:
     import math
 
     import numpy
-
     from render_docs import strip
 
     numpy.bool = bool  # Debian's Blender 3.4 glTF importer still uses numpy.bool
-    spec = json.load(open(sys.argv[sys.argv.index("--") + 1], encoding="utf-8"))
+    with open(sys.argv[sys.argv.index("--") + 1], encoding="utf-8") as f:
+        spec = json.load(f)
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     sc.render.fps = spec["fps"]
@@ -114,7 +114,7 @@ def blender_main() -> None:
     paths = []
     for i, t in enumerate(spec["moments"]):
         frame = t * spec["fps"]
-        sc.frame_set(int(math.floor(frame)), subframe=frame - math.floor(frame))
+        sc.frame_set(math.floor(frame), subframe=frame - math.floor(frame))
         path = os.path.join(spec["frames"], f"hello_{i}.png")
         sc.render.filepath = path
         bpy.ops.render.render(write_still=True)
