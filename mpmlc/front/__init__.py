@@ -219,7 +219,12 @@ def load_document(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] = (),
     collecting = gc.isenabled()
     gc.disable()
     try:
-        document, _ = _check(path, read[1], sink, _roots(path, resource_dirs), read_library)
+        document, builder = _check(path, read[1], sink, _roots(path, resource_dirs),
+                                   read_library)
+        if document is not None and builder is not None:
+            from mpmlc.front.modelcheck import check_models
+
+            check_models(document, builder._entity_libraries, sink)
     finally:
         if collecting:
             _age_young_objects()

@@ -107,3 +107,21 @@ def test_a_library_bone_map_is_checked_by_lint_and_bake(tmp_path: Path) -> None:
     assert verbose.exit_code == 0
     assert "note[LP006]: the skeleton footage/skel.bvh: humanoid bones by explicit + mixamo: " \
            "hips <- Hips; spine <- Spine; upperChest <- Chest;" in verbose.stderr
+
+
+def test_validate_finds_the_same_without_numpy(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    doc = _setup(tmp_path, None)
+    probe = ("import sys; from mpmlc.cli import main; sys.argv = ['mpmlc', 'validate', "
+             f"{str(doc)!r}, '--no-color']\n"
+             "try:\n    main()\nexcept SystemExit as e:\n"
+             "    print('numpy' in sys.modules, 'pygltflib' in sys.modules, e.code)")
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert result.stdout.split() == ["False", "False", "1"], result.stdout + result.stderr
+    assert f"{doc}:5:8: error[S254]: the model RiggedFigure.gltf" in result.stderr
+    doc = _setup(tmp_path / "typo", GOOD.replace(HIPS, HIPS.replace("hips", "hipz")))
+    result = subprocess.run([sys.executable, "-m", "mpmlc", "validate", str(doc), "--no-color"],
+                            capture_output=True, text=True)
+    assert result.returncode == 1 and "error[LP004]" in result.stderr and "'hipz'" in result.stderr
