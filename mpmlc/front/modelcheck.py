@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import json
 import struct
-from pathlib import Path
-
 from collections.abc import Mapping
+from pathlib import Path
 
 from mpmlc.diagnostics import Sink
 from mpmlc.front.model import Document, Entity

@@ -118,10 +118,10 @@ def test_validate_finds_the_same_without_numpy(tmp_path: Path) -> None:
              f"{str(doc)!r}, '--no-color']\n"
              "try:\n    main()\nexcept SystemExit as e:\n"
              "    print('numpy' in sys.modules, 'pygltflib' in sys.modules, e.code)")
-    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    result = subprocess.run([sys.executable, "-c", probe], check=False, capture_output=True, text=True)
     assert result.stdout.split() == ["False", "False", "1"], result.stdout + result.stderr
     assert f"{doc}:5:8: error[S254]: the model RiggedFigure.gltf" in result.stderr
     doc = _setup(tmp_path / "typo", GOOD.replace(HIPS, HIPS.replace("hips", "hipz")))
     result = subprocess.run([sys.executable, "-m", "mpmlc", "validate", str(doc), "--no-color"],
-                            capture_output=True, text=True)
+                            check=False, capture_output=True, text=True)
     assert result.returncode == 1 and "error[LP004]" in result.stderr and "'hipz'" in result.stderr
