@@ -78,11 +78,13 @@ def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
     bodies = entity_bodies(document, libraries, sink)
     if bodies is None:
         return None
-    return build_timeline(document, {**libraries, **bodies}, options, sink)
+    by_key: dict[Path | str, Library] = {path: lib for path, lib in libraries.items()}
+    by_key.update({name: body for name, body in bodies.items()})
+    return build_timeline(document, by_key, options, sink)
 
 
-def entity_bodies(document: Document, libraries: dict[Path, "Library"],
-                  sink: Sink) -> "dict[str, Library] | None":
+def entity_bodies(document: Document, libraries: dict[Path, Library],
+                  sink: Sink) -> dict[str, Library] | None:
     """The model is the body: per entity whose model is not its library's skeleton, the
     library retargeted onto that model (once per library and model), by entity name.
     A model the entity names must be able to play the library (else S254); the bundled
@@ -94,9 +96,10 @@ def entity_bodies(document: Document, libraries: dict[Path, "Library"],
     models: dict[Path, Skeleton | None] = {}
     done: dict[tuple[Path, Path], Library | None] = {}
     for entity in document.entities:
-        if not entity.animated or entity.library_path not in libraries:
+        if not entity.animated or entity.library_path is None or \
+                entity.library_path not in libraries:
             continue
-        library = libraries[entity.library_path]  # type: ignore[index]
+        library = libraries[entity.library_path]
         model = entity.model_path
         if model is None or model.suffix.lower() not in (".glb", ".gltf") or \
                 same_file(model, library.skeleton.source):
@@ -105,7 +108,7 @@ def entity_bodies(document: Document, libraries: dict[Path, "Library"],
                                                         for r in entity.resources)
         if not named and library.skeleton.humanoid is None:
             continue
-        key = (entity.library_path, model)  # type: ignore[assignment]
+        key = (entity.library_path, model)
         if key not in done:
             done[key] = body_for(library, model, models, sink, entity.span)
         body = done[key]

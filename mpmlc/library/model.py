@@ -39,7 +39,8 @@ def read_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
                    hint="export the character as glTF with its armature and skinned mesh "
                         "(docs/characters.md)")
         return None
-    _note_textures(gf, sink, span)
+    if gf is not None:
+        _note_textures(gf, sink, span)
     return skeleton
 
 

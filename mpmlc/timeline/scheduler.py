@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -223,7 +224,7 @@ def _number(value: Any, default: float) -> float:
 
 
 class Scheduler:
-    def __init__(self, document: Document, libraries: dict[Any, Library], max_duration: float,
+    def __init__(self, document: Document, libraries: Mapping[Any, Library], max_duration: float,
                  sink: Sink, hints: dict[tuple[str, int, int], tuple[float, float]] | None = None
                  ) -> None:
         self.doc = document
@@ -957,7 +958,7 @@ def _same_hints(a: dict[Any, tuple[float, float]], b: dict[Any, tuple[float, flo
         abs(a[k][0] - b[k][0]) <= CONVERGED and abs(a[k][1] - b[k][1]) <= CONVERGED for k in a)
 
 
-def plan(document: Document, libraries: dict[Any, Library], max_duration: float, sink: Sink,
+def plan(document: Document, libraries: Mapping[Any, Library], max_duration: float, sink: Sink,
          events: tuple[tuple[str, float], ...]) -> tuple[Scheduler, float]:
     """Simulate in passes (at most MAX_PASSES) so that aligned gestures can begin before
     their sync point is known: each pass begins them at the times the previous pass
