@@ -5,7 +5,9 @@
 Bakes a two-agent document (the bundled girl, and the Khronos RiggedFigure with the bone
 map of samples/presentations/RiggedFigure/, © Cesium, CC-BY 4.0) where both play
 `hello`, then renders moments of it (0, 0.6, 1.2, 1.8, 2.7 s) in Blender (headless,
-Workbench; this same file run inside Blender) -> the strip ``hello_frames.png``.
+Workbench; this same file run inside Blender) -> the strip ``hello_frames.png``. With ../shared/real-data present, also
+``rest_pose.png``: two girls on CMU capture, resting (0.5 s) and waving (2.2 s), without a
+declared rest pose (the CMU T-pose) and with one.
 """
 
 from __future__ import annotations
@@ -49,11 +51,47 @@ DOCUMENT = """<?xml version="1.0" encoding="UTF-8"?>
 </MPML3D>
 """
 MOMENTS = (0.0, 0.6, 1.2, 1.8, 2.7)
+REAL = os.path.join(REPO, "..", "shared", "real-data", "bvh")
+# two girls on CMU capture (subject 141, "wave hello"): without a rest pose (left), and
+# with one declared at frame 272, where the actor's arms hang (right)
+REST_DOCUMENT = """<?xml version="1.0" encoding="UTF-8"?>
+<MPML3D version="1.0">
+  <Head>
+    <Scene name="Rest">
+      <Entity type="human" name="raw" resourcePath="girl">
+        <Resource type="motions">raw/library.xml</Resource>
+        <Property name="position">-0.45 0 0</Property>
+      </Entity>
+      <Entity type="human" name="rested" resourcePath="girl">
+        <Resource type="motions">rested/library.xml</Resource>
+        <Property name="position">0.45 0 0</Property>
+      </Entity>
+    </Scene>
+  </Head>
+  <Body startImmediately="a b">
+    <Task name="a" priority="0"><Action>raw.wait(1)</Action><Action>raw.gesture("wave")</Action></Task>
+    <Task name="b" priority="0"><Action>rested.wait(1)</Action><Action>rested.gesture("wave")</Action></Task>
+  </Body>
+</MPML3D>
+"""
+REST_LIBRARY = """<?xml version="1.0" encoding="UTF-8"?>
+<MotionLibrary version="1.0" skeleton="cmu_141_16_wave.bvh" skeletonScale="0.0564">
+  {rest}
+  <Motion name="wave" kind="gesture">
+    <Phase name="raise"/><Phase name="wave"/><Phase name="lower"/>
+    <Sample name="wave" footage="cmu_141_16_wave.bvh" scale="0.0564" position="">
+      <Boundary time="0.1"/><Boundary time="0.5"/><Boundary time="3.3"/><Boundary time="3.9"/>
+    </Sample>
+  </Motion>
+</MotionLibrary>
+"""
+REST_MOMENTS = (0.5, 2.2)
 
 
 def bake_document(folder: str) -> str:
     from pathlib import Path
 
+    os.makedirs(folder)
     from mpmlc.diagnostics import Sink
     from mpmlc.pipeline import BakeOptions, FrontOptions, bake
 
@@ -69,19 +107,50 @@ def bake_document(folder: str) -> str:
     return glb
 
 
+def bake_rest_document(folder: str) -> str | None:
+    """The CMU rest-pose comparison, or None without ../shared/real-data."""
+    from pathlib import Path
+
+    from mpmlc.diagnostics import Sink
+    from mpmlc.pipeline import BakeOptions, FrontOptions, bake
+
+    if not os.path.isdir(REAL):
+        return None
+    for name, rest in (("raw", ""), ("rested",
+                                     '<RestPose footage="cmu_141_16_wave.bvh" frame="272"/>')):
+        os.makedirs(os.path.join(folder, name))
+        shutil.copy(os.path.join(REAL, "cmu_141_16_wave.bvh"), os.path.join(folder, name))
+        with open(os.path.join(folder, name, "library.xml"), "w", encoding="utf-8") as f:
+            f.write(REST_LIBRARY.format(rest=rest))
+    doc = os.path.join(folder, "rest.mpml")
+    with open(doc, "w", encoding="utf-8") as f:
+        f.write(REST_DOCUMENT)
+    glb = os.path.join(folder, "rest.glb")
+    sink = Sink()
+    assert bake(Path(doc), FrontOptions(), BakeOptions(Path(glb)), sink) is not None, \
+        sink.diagnostics
+    return glb
+
+
 def main() -> None:
     out = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else
                           os.path.join(REPO, "docs", "images", "characters"))
     os.makedirs(out, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        glb = bake_document(tmp)
-        spec = os.path.join(tmp, "jobs.json")
-        with open(spec, "w", encoding="utf-8") as f:
-            json.dump({"glb": glb, "out": out, "frames": tmp, "fps": 30, "moments": MOMENTS}, f)
         from e2e_support import client_env
 
-        subprocess.run(["blender", "-b", "--factory-startup", "-P", os.path.abspath(__file__),
-                        "--", spec], check=True, env=client_env(shutil.which("blender") or "blender"))
+        jobs = [(bake_document(os.path.join(tmp, "hello")), MOMENTS, "hello_frames.png")]
+        rest = bake_rest_document(os.path.join(tmp, "rest"))
+        if rest is not None:
+            jobs.append((rest, REST_MOMENTS, "rest_pose.png"))
+        for k, (glb, moments, name) in enumerate(jobs):
+            spec = os.path.join(tmp, f"jobs{k}.json")
+            with open(spec, "w", encoding="utf-8") as f:
+                json.dump({"glb": glb, "out": os.path.join(out, name), "frames": tmp,
+                           "fps": 30, "moments": moments}, f)
+            subprocess.run(["blender", "-b", "--factory-startup", "-P",
+                            os.path.abspath(__file__), "--", spec], check=True,
+                           env=client_env(shutil.which("blender") or "blender"))
 
 
 def blender_main() -> None:
@@ -119,7 +188,7 @@ def blender_main() -> None:
         sc.render.filepath = path
         bpy.ops.render.render(write_still=True)
         paths.append(path)
-    strip(paths, os.path.join(spec["out"], "hello_frames.png"))
+    strip(paths, spec["out"])
 
 
 if __name__ == "__main__":
