@@ -14,14 +14,20 @@ import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn, TypeVar
+from typing import Any, NoReturn, TypeVar, overload
 
 import click
 
 from mpmlc import __version__
-from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span
-from mpmlc.diagnostics.render import (SourceCache, plain, render_json, render_sarif,
-                                      render_text, summary)
+from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span, codes
+from mpmlc.diagnostics.render import (
+    SourceCache,
+    plain,
+    render_json,
+    render_sarif,
+    render_text,
+    summary,
+)
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -42,6 +48,10 @@ class Report:
     debug: bool = False
 
 
+@overload
+def _report_options(func: F) -> F: ...
+@overload
+def _report_options(func: None = None, *, format_help: str = ...) -> Callable[[F], F]: ...
 def _report_options(func: F | None = None, *,
                     format_help: str = "How to print diagnostics.") -> Any:
     """The options every checking command shares (cli.md, 'Common options').
@@ -175,7 +185,8 @@ def main() -> None:
 def validate(files: tuple[Path, ...], resource_dirs: tuple[Path, ...], fix_typography: bool,
              **common: Any) -> None:
     """Check MPML3D documents: XML, schema, names, calls, bindings, resources."""
-    from mpmlc.pipeline import FrontOptions, validate as run_validate
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import validate as run_validate
 
     report = _make_report(**common)
     options = FrontOptions(tuple(resource_dirs), fix_typography)
@@ -219,7 +230,7 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
-        sink.error("T304", f"cannot read the events file: {exc.__class__.__name__}",
+        sink.error(codes.BAD_EVENT, f"cannot read the events file: {exc.__class__.__name__}",
                    Span(str(path)))
         return ()
     events = []
@@ -229,7 +240,8 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
             continue
         parsed = _parse_event(text)
         if parsed is None:
-            sink.error("T304", f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
+            sink.error(codes.BAD_EVENT,
+                       f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
                        len(line)), hint="for example: user_waves@12.5")
         else:
             events.append(parsed)
@@ -238,7 +250,7 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
 
 def _timeline_options(event: tuple[tuple[str, float], ...], events_file: Path | None,
                       max_duration: float, sink: Sink) -> Any:
-    from mpmlc.pipeline import TimelineOptions
+    from mpmlc.timeline.options import TimelineOptions
 
     events = tuple(event) + _read_events_file(events_file, sink)
     return TimelineOptions(tuple(sorted(events, key=lambda e: e[1])), max_duration)
@@ -248,8 +260,9 @@ def _timeline_flags(func: F) -> F:
     func = click.option("--max-duration", type=click.FloatRange(min=0.1, max=86400.0),
                         default=3600.0, show_default=True,
                         help="Refuse a timeline longer than this many seconds.")(func)
-    func = click.option("--events", "events_file", type=click.Path(dir_okay=False,
-                        path_type=Path), help="A file of outside events, NAME@SECONDS a line.")(func)
+    func = click.option("--events", "events_file",
+                        type=click.Path(dir_okay=False, path_type=Path),
+                        help="A file of outside events, NAME@SECONDS a line.")(func)
     func = click.option("--event", multiple=True, callback=_event_option, metavar="NAME@SECONDS",
                         help="Fire a perception from outside: NAME@SECONDS (repeatable).")(func)
     return func
@@ -277,7 +290,9 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
          fps: float, tolerance: float, trace: Path | None, captions: Path | None,
          no_secondary: bool, **common: Any) -> None:
     """Compile a presentation into a glTF 2.0 animation (.glb or .gltf)."""
-    from mpmlc.pipeline import BakeOptions, FrontOptions, bake as run_bake
+    from mpmlc.bake.options import BakeOptions
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import bake as run_bake
 
     report = _make_report(**common)
     if output.suffix.lower() not in (".glb", ".gltf"):
@@ -327,7 +342,8 @@ class _progress:
 def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str, float], ...],
              events_file: Path | None, max_duration: float, **common: Any) -> None:
     """Print the timeline bake would produce, without writing glTF."""
-    from mpmlc.pipeline import FrontOptions, simulate as run_simulate
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import simulate as run_simulate
 
     report = _make_report(**common)
 
@@ -342,16 +358,16 @@ def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str
             # the same document `bake --trace` writes, at bake's default frame rate
             from mpmlc.bake.trace import trace_bytes
 
-            click.echo(trace_bytes(timeline, 30.0, __version__, sink.redact).decode("utf-8"),
+            click.echo(trace_bytes(timeline, 30.0, __version__, timeline.secrets).decode("utf-8"),
                        nl=False)
         elif report.format == "text":
-            _print_timeline(timeline, report, sink.redact)
+            _print_timeline(timeline, report, timeline.secrets)
     # json mode prints the trace on stdout, so diagnostics go as text on stderr
     _run(Report(**{**report.__dict__, "format": "text"}) if report.format == "json" else report,
          body)
 
 
-def _print_timeline(timeline: Any, report: Report, secrets: set[str]) -> None:
+def _print_timeline(timeline: Any, report: Report, secrets: frozenset[str]) -> None:
     from rich.console import Console
     from rich.table import Table
 

@@ -11,42 +11,18 @@ that `mpmlc validate` starts fast.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 from mpmlc.diagnostics import Sink
 from mpmlc.front.model import Document
+from mpmlc.front.options import FrontOptions
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # each stage's options live in the stage (and import numpy there)
+    from mpmlc.bake.options import BakeOptions, Progress
     from mpmlc.library.types import Library, Skeleton
+    from mpmlc.timeline.options import TimelineOptions
     from mpmlc.timeline.types import Timeline
-
-
-@dataclass(frozen=True)
-class FrontOptions:
-    resource_dirs: tuple[Path, ...] = ()
-    fix_typography: bool = False
-
-
-@dataclass(frozen=True)
-class TimelineOptions:
-    events: tuple[tuple[str, float], ...] = ()  # (perception, seconds) from outside
-    max_duration: float = 3600.0
-
-
-@dataclass(frozen=True)
-class BakeOptions:
-    output: Path
-    fps: float = 30.0
-    tolerance: float = 0.0  # radians; 0 keeps every key
-    trace: Path | None = None
-    captions: Path | None = None
-    secondary: bool = True
-    timeline: TimelineOptions = field(default_factory=TimelineOptions)
-
-
-Progress = Callable[[float], None]  # called with the fraction done, 0..1
 
 
 def validate(path: Path, options: FrontOptions, sink: Sink) -> Document | None:
@@ -57,7 +33,7 @@ def validate(path: Path, options: FrontOptions, sink: Sink) -> Document | None:
 
 
 def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
-             sink: Sink) -> "Timeline | None":
+             sink: Sink) -> Timeline | None:
     """Front end, libraries, then the reactive schedule (no poses written)."""
     document = validate(path, front, sink)
     if document is None or sink.has_errors:
@@ -67,29 +43,30 @@ def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
 
     libraries = {}
     for entity in document.entities:
-        if entity.animated and entity.library_path is not None:
-            if entity.library_path not in libraries:
-                library = load_library(entity.library_path, sink)
-                if library is None:
-                    return None
-                libraries[entity.library_path] = library
+        if (entity.animated and entity.library_path is not None
+                and entity.library_path not in libraries):
+            library = load_library(entity.library_path, sink)
+            if library is None:
+                return None
+            libraries[entity.library_path] = library
     if sink.has_errors:
         return None
     bodies = entity_bodies(document, libraries, sink)
     if bodies is None:
         return None
-    by_key: dict[Path | str, Library] = {path: lib for path, lib in libraries.items()}
-    by_key.update({name: body for name, body in bodies.items()})
+    by_key: dict[Path | str, Library] = dict(libraries.items())
+    by_key.update(bodies.items())
     return build_timeline(document, by_key, options, sink)
 
 
 def entity_bodies(document: Document, libraries: dict[Path, Library],
                   sink: Sink) -> dict[str, Library] | None:
     """The model is the body: per entity whose model is not its library's skeleton, the
-    library retargeted onto that model (once per library and model), by entity name.
-    A model the entity names must be able to play the library (else S254); the bundled
-    girl, given to an entity that names no model, plays a library only when its skeleton
-    is humanoid, and the library's own skeleton is the body otherwise."""
+    library as the model plays it (retargeted, once per library and model; by joint name
+    when the model rigs the library's own skeleton), by entity name. A model the entity
+    names must be able to play the library (else S254, at its Resource when it has one);
+    the bundled girl, given to an entity that names no model, plays a library only when
+    its skeleton is humanoid, and the library's own skeleton is the body otherwise."""
     from mpmlc.library.model import body_for, same_file
 
     bodies: dict[str, Library] = {}
@@ -110,7 +87,8 @@ def entity_bodies(document: Document, libraries: dict[Path, Library],
             continue
         key = (entity.library_path, model)
         if key not in done:
-            done[key] = body_for(library, model, models, sink, entity.span)
+            span = next((r.span for r in entity.resources if r.type == "model"), entity.span)
+            done[key] = body_for(library, model, models, sink, span)
         body = done[key]
         if body is None:
             return None
@@ -119,7 +97,7 @@ def entity_bodies(document: Document, libraries: dict[Path, Library],
 
 
 def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,
-         progress: Progress | None = None) -> "Timeline | None":
+         progress: Progress | None = None) -> Timeline | None:
     """Simulate, then evaluate every frame and write the glTF (and trace, captions)
     atomically. Returns the timeline when the output was written."""
     timeline = simulate(path, front, options.timeline, sink)

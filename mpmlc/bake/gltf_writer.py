@@ -27,8 +27,17 @@ import pygltflib
 
 from mpmlc.bake.evaluate import BakedTrack
 from mpmlc.bake.figure import capsule_figure
-from mpmlc.bake.gltf_pack import (Accessor, Animation, Channel, Material, Mesh, Node,
-                                  Primitive, Scene, Skin)
+from mpmlc.bake.gltf_pack import (
+    Accessor,
+    Animation,
+    Channel,
+    Material,
+    Mesh,
+    Node,
+    Primitive,
+    Scene,
+    Skin,
+)
 from mpmlc.bake.keys import reduce_rotation_keys, reduce_translation_keys
 from mpmlc.front.model import Entity
 from mpmlc.library.types import MaterialData, Skeleton, SkinnedMesh

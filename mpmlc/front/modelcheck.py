@@ -14,7 +14,7 @@ import struct
 from collections.abc import Mapping
 from pathlib import Path
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document, Entity
 from mpmlc.library.decl import LibraryDecl
 
@@ -83,7 +83,7 @@ def check_model(entity: Entity, library: LibraryDecl | None, sink: Sink) -> None
         return
     humanoid_map(names, decl, sink, entity.span, f"the model {model.name}",
                  f"write a bone map {sidecar.name} beside the model (docs/characters.md)",
-                 code="LP004" if decl is not None else "S254")
+                 code=codes.BONE_MAP if decl is not None else codes.MODEL_UNUSABLE)
 
 
 def check_models(document: Document, libraries: Mapping[str, LibraryDecl | None],

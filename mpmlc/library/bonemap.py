@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Code, Sink, Span, codes
 from mpmlc.library.humanoid import BONES, REQUIRED, HumanoidMap, guess_map, merged
 
 SIDECAR_SUFFIX = ".bones.xml"
@@ -70,16 +70,17 @@ def read_sidecar(path: Path, sink: Sink) -> BoneMapDecl | None:
     from mpmlc.xmlsafe import check_encoding, parse, read_bytes
 
     file = str(path)
-    data = read_bytes(path, sink, "LP004")
-    text = check_encoding(data, file, sink, "LP004") if data is not None else None
-    root = parse(data, file, sink, "LP004") if data is not None and text is not None else None
+    data = read_bytes(path, sink, codes.BONE_MAP)
+    text = check_encoding(data, file, sink, codes.BONE_MAP) if data is not None else None
+    root = (parse(data, file, sink, codes.BONE_MAP)
+            if data is not None and text is not None else None)
     if root is None or text is None:
         return None
     locator = Locator(Source(file, text), root)
     schema = _schema()
     if not schema.validate(root):
         for error in schema.error_log:
-            sink.error("LP004", f"bone map: {error.message}",
+            sink.error(codes.BONE_MAP, f"bone map: {error.message}",
                        Span.at(file, error.line, 1, max(len(text.splitlines()[error.line - 1]
                                                             if 0 < error.line <= len(
                                                                 text.splitlines()) else "x"), 1)),
@@ -95,7 +96,7 @@ def _did_you_mean(word: str, choices: Sequence[str]) -> str:
 
 
 def humanoid_map(names: Sequence[str], decl: BoneMapDecl | None, sink: Sink, span: Span,
-                 label: str, how_to_map: str, code: str = "LP004") -> HumanoidMap | None:
+                 label: str, how_to_map: str, code: Code = codes.BONE_MAP) -> HumanoidMap | None:
     """The map of a skeleton with joint `names`: the explicit map (checked) over the
     guess. None, with LP004 diagnostics, when the map is wrong or a required bone stays
     unmapped. `label` names the skeleton in messages; `how_to_map` tells where a map
@@ -108,7 +109,7 @@ def humanoid_map(names: Sequence[str], decl: BoneMapDecl | None, sink: Sink, spa
     ok = True
     for entry in decl.entries if decl is not None else ():
         if entry.humanoid not in BONES:
-            sink.error("LP004", f"bone map: '{entry.humanoid}' is not a humanoid bone name"
+            sink.error(codes.BONE_MAP, f"bone map: '{entry.humanoid}' is not a humanoid bone name"
                        f"{_did_you_mean(entry.humanoid, BONES)}", entry.humanoid_span,
                        hint="humanoid names are VRM's (hips, spine, leftUpperArm, ...; "
                             "docs/characters.md lists them)")
@@ -116,19 +117,19 @@ def humanoid_map(names: Sequence[str], decl: BoneMapDecl | None, sink: Sink, spa
             continue
         if entry.humanoid in where:
             first = where[entry.humanoid]
-            sink.error("LP004", f"bone map: the humanoid bone '{entry.humanoid}' is mapped "
+            sink.error(codes.BONE_MAP, f"bone map: the humanoid bone '{entry.humanoid}' is mapped "
                        f"twice (first at line {first.line}, column {first.column})",
                        entry.humanoid_span, hint="keep one <Bone> per humanoid bone")
             ok = False
             continue
         if entry.joint in joint_of:
-            sink.error("LP004", f"bone map: joint '{entry.joint}' is named twice (for "
+            sink.error(codes.BONE_MAP, f"bone map: joint '{entry.joint}' is named twice (for "
                        f"'{joint_of[entry.joint]}' and '{entry.humanoid}')", entry.joint_span,
                        hint="a joint plays one humanoid bone")
             ok = False
             continue
         if entry.joint not in index:
-            sink.error("LP004", f"bone map: {label} has no joint '{entry.joint}'"
+            sink.error(codes.BONE_MAP, f"bone map: {label} has no joint '{entry.joint}'"
                        f"{_did_you_mean(entry.joint, names)}", entry.joint_span,
                        hint=f"its joints: {', '.join(names[:12])}"
                             f"{' ...' if len(names) > 12 else ''}")

@@ -12,7 +12,6 @@ from pathlib import Path
 from mpmlc.diagnostics import Span
 from mpmlc.library.bonemap import BoneMapDecl
 
-
 # Every secondary motion (a breathing or swaying layer) takes these two binding slots,
 # declared as adverbs or not: the layer's amplitude (1 = as recorded) and rate (1 = the
 # footage's own speed). mpmlc/bake/layers.py interprets them.

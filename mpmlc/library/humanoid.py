@@ -23,9 +23,9 @@ _LIMBS = ("Shoulder", "UpperArm", "LowerArm", "Hand", "UpperLeg", "LowerLeg", "F
           "Eye")
 
 BONES: tuple[str, ...] = (
-    ("hips", "spine", "chest", "upperChest", "neck", "head", "jaw")
-    + tuple(s + limb for s in SIDES for limb in _LIMBS)
-    + tuple(s + f + p for s in SIDES for f in _FINGERS for p in _FINGER_PARTS))
+    "hips", "spine", "chest", "upperChest", "neck", "head", "jaw",
+    *(s + limb for s in SIDES for limb in _LIMBS),
+    *(s + f + p for s in SIDES for f in _FINGERS for p in _FINGER_PARTS))
 
 # the bones without which gestures cannot be carried over (the issue's list)
 REQUIRED: tuple[str, ...] = ("hips", "spine", "head", "leftUpperArm", "leftLowerArm",

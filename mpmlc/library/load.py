@@ -8,52 +8,22 @@ its arrays meaningless: LP001-LP003, LP010, LP011, LP020, LP041.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.decl import LibraryDecl, MotionDecl, SampleDecl
+from mpmlc.library.fitting import fit, resolve
 from mpmlc.library.footage import Footage
 from mpmlc.library.reader import read_library_decl
-from mpmlc.library.types import Library, MotionData, Skeleton
-from mpmlc.motion import quat
-from mpmlc.motion.blend import SampleTrack
-
-
-@dataclass
-class LoadedLibrary:
-    """Everything read from a library, good or bad, for lint and for load."""
-
-    decl: LibraryDecl
-    skeleton: Skeleton | None
-    footage: dict[tuple[str, str], Footage | None] = field(default_factory=dict)
-    tracks: dict[tuple[str, str], SampleTrack] = field(default_factory=dict)
-
-    def samples(self, motion: MotionDecl) -> list[tuple[SampleDecl, SampleTrack | None,
-                                                       Footage | None]]:
-        return [(s, self.tracks.get((motion.name, s.name)),
-                 self.footage.get((motion.name, s.name))) for s in motion.samples]
-
-
-def resolve(library: Path, relative: str) -> Path | None:
-    """The file a footage or skeleton path names: relative to the library file and, once
-    symlinks are resolved, inside its folder; None (refused) for an absolute path or one
-    that leaves the folder, so nothing outside a library is ever read."""
-    given = Path(relative)
-    if given.is_absolute() or not relative.strip():
-        return None
-    folder = library.parent.resolve()
-    try:
-        real = (folder / given).resolve()
-    except (OSError, RuntimeError):  # a symlink loop: reported as missing
-        return folder / given
-    return real if real.is_relative_to(folder) else None
+from mpmlc.library.rules import run_rules
+from mpmlc.library.types import Library, LoadedLibrary, MotionData, Skeleton
 
 
 def _refused(what: str, value: str, library: Path, span: Span, sink: Sink) -> None:
-    sink.error("LP002", f"{what} '{value[:200]}' leaves the library's folder (refused)", span,
+    sink.error(codes.FOOTAGE_UNREADABLE,
+               f"{what} '{value[:200]}' leaves the library's folder (refused)", span,
                hint=f"footage and skeleton paths are relative to the library file and stay "
                     f"in its folder ({library.parent})")
 
@@ -92,7 +62,8 @@ def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
             key = file.resolve() if file.exists() else file
             label = sample.footage
             if not file.is_file():
-                sink.error("LP002", f"sample '{sample.name}': footage '{sample.footage}' "
+                sink.error(codes.FOOTAGE_UNREADABLE,
+                           f"sample '{sample.name}': footage '{sample.footage}' "
                            + ("is not a regular file (a folder, pipe or device)"
                               if file.exists() else "does not exist"),
                            sample.span, hint="the footage path is relative to the library "
@@ -143,54 +114,21 @@ def with_humanoid(skeleton: Skeleton, decl: LibraryDecl, sink: Sink) -> Skeleton
         if mapped is None:
             return None
         found = mapped
-    sink.note("LP006", f"{label}: humanoid bones by {found.how}: "
+    sink.note(codes.BONE_MAP_USED, f"{label}: humanoid bones by {found.how}: "
               f"{found.describe(skeleton.names)}", decl.bone_map.span if decl.bone_map
               else decl.span)
     return dataclasses.replace(skeleton, humanoid=found)
 
 
-def fit(footage: Footage, skeleton: Skeleton, sample: SampleDecl,
-        sink: Sink) -> SampleTrack | None:
-    """A footage on every skeleton joint: joints it does not animate keep their rest
-    rotation; the root translation is the footage's (else the rest translation).
-    LP003 when it animates a joint the skeleton lacks."""
-    index = {n: j for j, n in enumerate(skeleton.names)}
-    unknown = sorted(set(footage.names) - set(index))
-    if unknown:
-        sink.error("LP003", f"sample '{sample.name}': footage {footage.label} animates "
-                   f"{len(unknown)} joint(s) the skeleton does not have: "
-                   f"{', '.join(unknown[:8])}{' ...' if len(unknown) > 8 else ''}",
-                   sample.span, hint="rename the joints in the footage, or use footage of "
-                   "this skeleton")
-        return None
-    frames = footage.times.shape[0]
-    rotations = np.broadcast_to(skeleton.rest_rotations, (frames,) + skeleton.rest_rotations
-                                .shape).copy()
-    if footage.names:
-        columns = np.array([index[n] for n in footage.names])
-        rotations[:, columns] = footage.rotations
-    rotations = quat.make_continuous(rotations, axis=0)
-    rotations.setflags(write=False)  # shared by every segment; blend caches what it finds
-    root = skeleton.root
-    moved = footage.translations.get(skeleton.names[root])
-    translations = (moved.copy() if moved is not None
-                    else np.tile(skeleton.rest_translations[root], (frames, 1)))
-    times = footage.times.copy()
-    times.setflags(write=False)  # read-only like the rotations: blend caches the footage
-    translations.setflags(write=False)  # end to end (all samples in one call)
-    return SampleTrack(times, rotations, translations)
-
-
-STRUCTURAL = ("LP001", "LP002", "LP003", "LP004", "LP005", "LP010", "LP011", "LP020",
-              "LP041")
+STRUCTURAL = (codes.LIBRARY_SCHEMA, codes.FOOTAGE_UNREADABLE, codes.SKELETON_MISMATCH,
+              codes.BONE_MAP, codes.BAD_REST_POSE, codes.BOUNDARY_COUNT, codes.BOUNDARY_ORDER,
+              codes.BAD_POSITION, codes.BAD_VALUES)
 
 
 def load_library(path: Path, sink: Sink) -> Library | None:
     """Read a library with its skeleton and footage into arrays (types.py); None when it
     has errors that make the arrays meaningless (those are reported; run lint-phases for
     the rest)."""
-    from mpmlc.library.lint import run_rules
-
     local = Sink()
     loaded = read_footage(path, local)
     if loaded is not None:

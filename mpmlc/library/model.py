@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.gltf_footage import GltfFile
 from mpmlc.library.types import Library, Skeleton
 from mpmlc.motion.blend import SampleTrack
@@ -35,7 +35,7 @@ def read_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
     if skeleton is None or skeleton.mesh is None:
         reason = (local.errors[0].message if local.errors
                   else f"{path.name}: the skin has no skinned triangle mesh")
-        sink.error("S254", f"the model cannot be a body: {reason}", span,
+        sink.error(codes.MODEL_UNUSABLE, f"the model cannot be a body: {reason}", span,
                    hint="export the character as glTF with its armature and skinned mesh "
                         "(docs/characters.md)")
         return None
@@ -74,7 +74,8 @@ def with_map(skeleton: Skeleton, path: Path, sink: Sink, span: Span) -> Skeleton
         return None
     found = humanoid_map(skeleton.names, decl, sink, span, f"the model {path.name}",
                          f"write a bone map {sidecar.name} beside the model "
-                         "(docs/characters.md)", code="LP004" if decl is not None else "S254")
+                         "(docs/characters.md)",
+                         code=codes.BONE_MAP if decl is not None else codes.MODEL_UNUSABLE)
     if found is None:
         return None
     return dataclasses.replace(skeleton, humanoid=found)
@@ -88,8 +89,9 @@ def _note_textures(gf: GltfFile, sink: Sink, span: Span) -> None:
                     and (m.pbrMetallicRoughness.baseColorTexture
                          or m.pbrMetallicRoughness.metallicRoughnessTexture))]
     if textured:
-        sink.note("S256", f"the model's textures are not carried into the bake (materials "
-                  f"{', '.join(textured[:6])}): their colour and roughness factors are",
+        sink.note(codes.TEXTURES_DROPPED, "the model's textures are not carried into the "
+                  f"bake (materials {', '.join(textured[:6])}): their colour and roughness "
+                  "factors are",
                   span, hint="bake colours into the materials' factors for now")
 
 
@@ -99,7 +101,8 @@ def _skel(skeleton: Skeleton) -> Skel:
                 np.asarray(skeleton.bind), dict(skeleton.humanoid.bones))
 
 
-def _retarget_tracks(plan: RetargetPlan, tracks: tuple[SampleTrack, ...]) -> tuple[SampleTrack, ...]:
+def _retarget_tracks(plan: RetargetPlan,
+                     tracks: tuple[SampleTrack, ...]) -> tuple[SampleTrack, ...]:
     """All of a motion's samples in one call (frames concatenated), then split again."""
     sizes = [t.times.shape[0] for t in tracks]
     rotations = plan.rotations(np.concatenate([t.rotations for t in tracks]))
@@ -123,16 +126,18 @@ def body_library(library: Library, model: Skeleton, sink: Sink, span: Span) -> L
     """`library` retargeted onto `model` (both humanoid); None with S254 otherwise."""
     source = library.skeleton
     if source.humanoid is None:
-        sink.error("S254", f"the motion library's skeleton ({library.decl.skeleton}) has no "
-                   "humanoid bone map, so its motion cannot be carried onto the model", span,
+        sink.error(codes.MODEL_UNUSABLE, "the motion library's skeleton "
+                   f"({library.decl.skeleton}) has no humanoid bone map, so its motion cannot "
+                   "be carried onto the model", span,
                    hint=f"add a <BoneMap> to {library.decl.path.name} (docs/characters.md); "
                         "`mpmlc lint-phases -v` shows what was guessed")
         return None
     assert model.humanoid is not None
     dropped = [b for b in source.humanoid.bones if b not in model.humanoid.bones]
     if dropped:
-        sink.note("S255", f"the model lacks {len(dropped)} humanoid bone(s) the library "
-                  f"animates; their motion is dropped: {', '.join(dropped)}", span,
+        sink.note(codes.RETARGET_DROPPED, f"the model lacks {len(dropped)} humanoid "
+                  "bone(s) the library animates; their motion is dropped: "
+                  f"{', '.join(dropped)}", span,
                   hint="map them in the model's bone map if it has such joints")
     root = source.root
     plan = plan_retarget(_skel(source), _skel(model), np.asarray(source.rest_rotations),

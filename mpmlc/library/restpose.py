@@ -17,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.library.decl import LibraryDecl, SampleDecl
+from mpmlc.library.fitting import fit, resolve
 from mpmlc.library.footage import Footage
 from mpmlc.library.types import Skeleton
 from mpmlc.motion import sampling
@@ -41,15 +42,13 @@ def _read(file: Path, decl: LibraryDecl, sink: Sink) -> Footage | None:
 def apply_rest_pose(decl: LibraryDecl, skeleton: Skeleton, sink: Sink) -> Skeleton | None:
     """The skeleton resting in the declared pose; the skeleton as it is without a
     declaration; None with LP005 (or the footage's LP002/LP003) when it cannot be used."""
-    from mpmlc.library.load import fit, resolve
-
     rest = decl.rest_pose
     if rest is None:
         return skeleton
     name = rest.footage or decl.skeleton
     file = resolve(decl.path, name)
     if file is None or not file.is_file():
-        sink.error("LP005", f"rest pose: footage '{name[:200]}' "
+        sink.error(codes.BAD_REST_POSE, f"rest pose: footage '{name[:200]}' "
                    + ("leaves the library's folder" if file is None else "does not exist"),
                    rest.span, hint="the path is relative to the library file and stays in "
                    "its folder")
@@ -66,14 +65,14 @@ def apply_rest_pose(decl: LibraryDecl, skeleton: Skeleton, sink: Sink) -> Skelet
     if rest.time is not None:
         lo, hi = float(track.times[0]), float(track.times[-1])
         if not lo - 1e-6 <= rest.time <= hi + 1e-6:
-            sink.error("LP005", f"rest pose: time {rest.time:g} s is outside {name} "
+            sink.error(codes.BAD_REST_POSE, f"rest pose: time {rest.time:g} s is outside {name} "
                        f"({lo:g} .. {hi:g} s)", rest.span, hint="pick a time inside the footage")
             return None
         at = np.array([rest.time])
     else:
         frame = rest.frame or 0
         if frame >= frames:
-            sink.error("LP005", f"rest pose: frame {frame} is past the end of {name} "
+            sink.error(codes.BAD_REST_POSE, f"rest pose: frame {frame} is past the end of {name} "
                        f"({frames} frames, 0 .. {frames - 1})", rest.span,
                        hint="frames count from 0")
             return None

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.bvh import BvhFile, bvh_hierarchy
 from mpmlc.library.gltf_footage import (
     GltfError,
@@ -78,7 +78,8 @@ def _check_names(names: tuple[str, ...], sink: Sink, span: Span, label: str) -> 
     seen: set[str] = set()
     for n in names:
         if n in seen:
-            sink.error("LP003", f"{label}: two joints are named '{n}' (footage is matched "
+            sink.error(codes.SKELETON_MISMATCH,
+                       f"{label}: two joints are named '{n}' (footage is matched "
                        "by joint name)", span, hint="give every joint a unique name")
             return False
         seen.add(n)
@@ -102,13 +103,13 @@ def skeleton_from_gltf(gf: GltfFile, sink: Sink, span: Span) -> Skeleton | None:
     label = gf.path.name
     skins = gf.doc.skins or []
     if not skins:
-        sink.error("LP002", f"{label}: the skeleton file has no skin", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: the skeleton file has no skin", span,
                    hint="export the armature with its skinned mesh")
         return None
     try:
         return _skin(gf, 0, sink, span, label)
     except GltfError as exc:
-        sink.error("LP002", f"{label}: {exc}", span)
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{label}: {exc}", span)
         return None
 
 
@@ -129,7 +130,8 @@ def _skin(gf: GltfFile, skin_index: int, sink: Sink, span: Span, label: str) -> 
         skin_parent[j] = a
     roots = [j for j in joints if skin_parent[j] is None]
     if len(roots) != 1:
-        sink.error("LP003", f"{label}: the skin's joints form {len(roots)} trees, not one "
+        sink.error(codes.SKELETON_MISMATCH,
+                   f"{label}: the skin's joints form {len(roots)} trees, not one "
                    f"(roots: {', '.join(node_name(gf, r) for r in roots[:6])})", span,
                    hint="parent every joint under one root joint")
         return None
@@ -138,7 +140,7 @@ def _skin(gf: GltfFile, skin_index: int, sink: Sink, span: Span, label: str) -> 
     names = tuple(node_name(gf, n) for n in order)
     if not _check_names(names, sink, span, label):
         return None
-    parents = np.array([position[skin_parent[n]] if skin_parent[n] is not None else -1
+    parents = np.array([-1 if (up := skin_parent[n]) is None else position[up]
                         for n in order], dtype=np.int64)
     trs = [node_local(gf, n) for n in order]
     translations = np.array([t for t, _ in trs])

@@ -92,7 +92,7 @@ def shortest_arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         across = np.where(small[..., None], np.cross(a, [0.0, 1.0, 0.0]), across)
         q = np.where(opposite[..., None], np.concatenate(
             [across / np.linalg.norm(across, axis=-1, keepdims=True),
-             np.zeros(a.shape[:-1] + (1,))], axis=-1), q)
+             np.zeros((*a.shape[:-1], 1))], axis=-1), q)
     return quat.normalize(q)
 
 
@@ -167,7 +167,7 @@ class RetargetPlan:
         their rest, turned by G and scaled, added to the target root's rest."""
         hips = hips_positions(self.source_chain, self.source_translations, source_local,
                               source_root)
-        offset = quat.rotate(np.broadcast_to(self.frame_turn, hips.shape[:-1] + (4,)),
+        offset = quat.rotate(np.broadcast_to(self.frame_turn, (*hips.shape[:-1], 4)),
                              hips - self.hips_reference)
         return self.target_root_translation + self.scale * offset
 

@@ -12,20 +12,26 @@ the bit. Returns None when an error makes the timeline meaningless (T300-T302, T
 from __future__ import annotations
 
 from collections.abc import Mapping
-
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mpmlc.diagnostics import Sink
+from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document
 from mpmlc.library.types import Library
 from mpmlc.timeline.types import Caption, EntityTrack, StateCurve, Timeline, TraceEvent
 
 if TYPE_CHECKING:
-    from mpmlc.pipeline import TimelineOptions
+    from mpmlc.timeline.options import TimelineOptions
 
-__all__ = ["build_timeline", "Timeline", "EntityTrack", "StateCurve", "TraceEvent", "Caption",
-           "check_sync_cycles"]
+__all__ = [
+    "Caption",
+    "EntityTrack",
+    "StateCurve",
+    "Timeline",
+    "TraceEvent",
+    "build_timeline",
+    "check_sync_cycles",
+]
 
 
 def check_sync_cycles(document: Document, sink: Sink) -> bool:
@@ -53,7 +59,8 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
                     nxt = deps[node][k]
                     if state[nxt] == 1:
                         a = task.actions[node]
-                        sink.error("T302", f"in task '{task.name}', the start references of "
+                        sink.error(codes.SYNC_CYCLE,
+                                   f"in task '{task.name}', the start references of "
                                    "these actions wait on each other: "
                                    + ", ".join(task.actions[s].id or str(s + 1)
                                                for s, _ in stack), a.span)
@@ -72,19 +79,20 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
 
 
 def build_timeline(document: Document, libraries: Mapping[Path | str, Library],
-                   options: "TimelineOptions", sink: Sink) -> Timeline | None:
+                   options: TimelineOptions, sink: Sink) -> Timeline | None:
     """Simulate `document` with the outside `options.events`; None on a timeline error.
 
     `libraries`: by library path, and by entity name for an entity whose library was
-    retargeted onto its own model (that one wins)."""
-    from mpmlc.timeline.scheduler import plan
+    retargeted onto its own model (that one wins: the model is the body)."""
+    from mpmlc.timeline.passes import plan
 
     declared = {p.name for p in document.perceptions}
     bad = False
     for name, when in options.events:
         if name not in declared:
             known = ", ".join(sorted(declared)) or "none"
-            sink.error("T304", f"outside event '{name}@{when:g}' names no declared perception",
+            sink.error(codes.BAD_EVENT,
+                       f"outside event '{name}@{when:g}' names no declared perception",
                        hint=f"declared perceptions: {known}")
             bad = True
     if bad or not check_sync_cycles(document, sink):
@@ -104,4 +112,4 @@ def build_timeline(document: Document, libraries: Mapping[Path | str, Library],
     static = tuple(e for e in document.entities if e.name not in animated)
     trace = tuple(sorted(scheduler.events, key=lambda e: e.time))
     captions = tuple(sorted(scheduler.captions, key=lambda c: c.start))
-    return Timeline(duration, tuple(tracks), trace, captions, static)
+    return Timeline(duration, tuple(tracks), trace, captions, static, document.secrets)

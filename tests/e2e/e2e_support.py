@@ -1,4 +1,5 @@
-"""End-to-end support (imported by tests/e2e and tests/bake): bakes of every sample presentation, and the real clients.
+"""End-to-end support (imported by tests/e2e and tests/bake): bakes of every sample
+presentation, and the real clients.
 
 The clients are the Khronos glTF validator and three.js (npm, pinned by
 package-lock.json: run `npm ci` here) and Blender (Debian's 3.4). A missing client skips
@@ -89,8 +90,11 @@ SAMPLE_NAMES = sorted(p.stem for p in SAMPLES.glob("*.mpml"))
 
 def bake_sample(name: str, out: Path, fps: float = 30.0, tolerance: float = 0.0,
                 events: tuple[tuple[str, float], ...] = (), secondary: bool = True) -> Bake:
+    from mpmlc.bake.options import BakeOptions
     from mpmlc.diagnostics import Sink
-    from mpmlc.pipeline import BakeOptions, FrontOptions, TimelineOptions, bake
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import bake
+    from mpmlc.timeline.options import TimelineOptions
 
     sink = Sink()
     options = BakeOptions(out, fps=fps, tolerance=tolerance, secondary=secondary,
@@ -106,8 +110,8 @@ _CACHE: dict[str, Bake] = {}
 def variants() -> list[str]:
     """Every sample as .glb, plus: a .gltf, an outside event, key reduction, 24 fps
     without secondary motion, and a synthetic two-body bake with the capsule figure."""
-    return SAMPLE_NAMES + ["showroom.gltf", "interruption+event", "word_beats@tolerance",
-                           "dialogue@24fps", "synthetic"]
+    return [*SAMPLE_NAMES, "showroom.gltf", "interruption+event", "word_beats@tolerance",
+            "dialogue@24fps", "synthetic"]
 
 
 def get_bake(variant: str, folder: Path) -> Bake:
@@ -124,9 +128,10 @@ def get_bake(variant: str, folder: Path) -> Bake:
         bake = bake_sample("dialogue", folder / "dialogue_24.glb", fps=24.0, secondary=False)
     elif variant == "synthetic":
         import bake_synthetic
+
         from mpmlc.bake import bake_timeline
+        from mpmlc.bake.options import BakeOptions
         from mpmlc.diagnostics import Sink
-        from mpmlc.pipeline import BakeOptions
 
         timeline = bake_synthetic.timeline(3.0, two=True)
         out = folder / "synthetic.glb"

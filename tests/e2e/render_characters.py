@@ -5,9 +5,9 @@
 Bakes a two-agent document (the bundled girl, and the Khronos RiggedFigure with the bone
 map of samples/presentations/RiggedFigure/, © Cesium, CC-BY 4.0) where both play
 `hello`, then renders moments of it (0, 0.6, 1.2, 1.8, 2.7 s) in Blender (headless,
-Workbench; this same file run inside Blender) -> the strip ``hello_frames.png``. With ../shared/real-data present, also
-``rest_pose.png``: two girls on CMU capture, resting (0.5 s) and waving (2.2 s), without a
-declared rest pose (the CMU T-pose) and with one.
+Workbench; this same file run inside Blender) -> the strip ``hello_frames.png``. With
+../shared/real-data present, also ``rest_pose.png``: two girls on CMU capture, resting
+(0.5 s) and waving (2.2 s), without a declared rest pose (the CMU T-pose) and with one.
 """
 
 from __future__ import annotations
@@ -69,8 +69,12 @@ REST_DOCUMENT = """<?xml version="1.0" encoding="UTF-8"?>
     </Scene>
   </Head>
   <Body startImmediately="a b">
-    <Task name="a" priority="0"><Action>raw.wait(1)</Action><Action>raw.gesture("wave")</Action></Task>
-    <Task name="b" priority="0"><Action>rested.wait(1)</Action><Action>rested.gesture("wave")</Action></Task>
+    <Task name="a" priority="0">
+      <Action>raw.wait(1)</Action><Action>raw.gesture("wave")</Action>
+    </Task>
+    <Task name="b" priority="0">
+      <Action>rested.wait(1)</Action><Action>rested.gesture("wave")</Action>
+    </Task>
   </Body>
 </MPML3D>
 """

@@ -178,8 +178,9 @@ def write_glb(path: Path) -> None:
         meshes=[pygltflib.Mesh(name="body", primitives=[pygltflib.Primitive(
             attributes=pygltflib.Attributes(POSITION=0, JOINTS_0=2, WEIGHTS_0=3),
             indices=1, material=0)])],
-        materials=[pygltflib.Material(name="test", pbrMetallicRoughness=pygltflib.PbrMetallicRoughness(
-            baseColorFactor=[0.9, 0.4, 0.1, 1.0], metallicFactor=0.0))],
+        materials=[pygltflib.Material(
+            name="test", pbrMetallicRoughness=pygltflib.PbrMetallicRoughness(
+                baseColorFactor=[0.9, 0.4, 0.1, 1.0], metallicFactor=0.0))],
         skins=[pygltflib.Skin(name="test", joints=list(range(count)), skeleton=0,
                               inverseBindMatrices=4)],
         accessors=accessors, bufferViews=views,

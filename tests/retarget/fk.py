@@ -69,7 +69,8 @@ class Posed:
                 rot[:, k] = qmul(rot[:, pk], entity.rotations[:, k])
                 pos[:, k] = pos[:, pk] + rotate(rot[:, pk], local_t)
             else:  # the root: under the entity's node (identity here)
-                assert not doc["nodes"][p].get("rotation") and not doc["nodes"][p].get("translation")
+                entity_node = doc["nodes"][p]
+                assert not entity_node.get("rotation") and not entity_node.get("translation")
                 rot[:, k] = entity.rotations[:, k]
                 pos[:, k] = entity.root_translation
         self.rotations, self.positions = rot, pos

@@ -118,7 +118,8 @@ def test_validate_finds_the_same_without_numpy(tmp_path: Path) -> None:
              f"{str(doc)!r}, '--no-color']\n"
              "try:\n    main()\nexcept SystemExit as e:\n"
              "    print('numpy' in sys.modules, 'pygltflib' in sys.modules, e.code)")
-    result = subprocess.run([sys.executable, "-c", probe], check=False, capture_output=True, text=True)
+    result = subprocess.run([sys.executable, "-c", probe], check=False, capture_output=True,
+                            text=True)
     assert result.stdout.split() == ["False", "False", "1"], result.stdout + result.stderr
     assert f"{doc}:5:8: error[S254]: the model RiggedFigure.gltf" in result.stderr
     doc = _setup(tmp_path / "typo", GOOD.replace(HIPS, HIPS.replace("hips", "hipz")))

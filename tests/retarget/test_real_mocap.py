@@ -5,7 +5,8 @@ Greta files are GPL: they are never shipped with mpmlc). The CMU skeleton rests 
 T-pose (every rotation zero); with a declared rest pose (a frame where the actor's
 arms hang) the girl stands in that pose where she rests (here: the opening wait),
 facing forward, and the capture still moves her. (After a gesture she holds the pose
-its last boundary is at: LP033 tells the author when that is not the rest pose.) Poses come from forward kinematics of the baked GLB.
+its last boundary is at: LP033 tells the author when that is not the rest pose.) Poses
+come from forward kinematics of the baked GLB.
 """
 
 from __future__ import annotations
@@ -137,8 +138,8 @@ def test_cmu_without_a_rest_pose_rests_in_its_t_pose(tmp_path: Path) -> None:
 def test_greta_styles_bake_onto_the_girl_and_rest_in_the_declared_pose(tmp_path: Path) -> None:
     posed = _bake(tmp_path, "greta", GRETA,
                   ("fast_gesture.bvh", "Fluid_gesture.bvh", "strong_gesture.bvh"),
-                  ("wait(1.5)", 'gesture("talk", energy=0.3)', "wait(2)", 'gesture("talk", energy=0.8)',
-                   "wait(3)"))
+                  ("wait(1.5)", 'gesture("talk", energy=0.3)', "wait(2)",
+                   'gesture("talk", energy=0.8)', "wait(3)"))
     rest = _resting(posed)
     assert _arms_from_down(posed, rest).max() < 35.0
     moving = ~rest
