@@ -266,8 +266,9 @@ docstrings). The design notes it follows are in the repository's `DESIGN.md`
  .mpml ──────────────▶ Document ──────────────▶ Library ──────────────────▶ Timeline
   (xmlsafe, schema,    (frozen model;          (per library file:          (per entity:
    build, calls,        each Action's call      skeleton, mesh, motions     segments, state
-   checks, resolve)     bound once into an      as arrays; an entity's      curves, model mesh;
-                        ActionNode)             model mesh, if BVH)         trace, captions)
+   checks, resolve)     bound once into an      as arrays; per entity       curves;
+                        ActionNode)             model: the library          trace, captions)
+                                                retargeted onto it)
                                                                                   │ bake
                                               .glb/.gltf, trace, captions ◀───────┘
                                               (evaluate: poses per frame with motion;
@@ -277,14 +278,14 @@ docstrings). The design notes it follows are in the repository's `DESIGN.md`
 | stage | entry point | takes | returns | options |
 |---|---|---|---|---|
 | front | `front.load_document(path, sink, ...)` | a file | `front.model.Document` (actions carry `front.nodes` nodes) | `front.options.FrontOptions` |
-| library | `library.load_library(path, sink)`, `library.load_model(path, skeleton, sink, span)` | a library file; an entity's model resource | `library.types.Library`; a `SkinnedMesh` | none |
-| timeline | `timeline.build_timeline(document, libraries, options, sink, models)` | `Document`, libraries, model meshes | `timeline.types.Timeline` | `timeline.options.TimelineOptions` |
+| library | `library.load_library(path, sink)`; `library.model.body_for(library, model, models, sink, span)` | a library file; an entity's model | `library.types.Library`; the library on the model's skeleton (its body) | none |
+| timeline | `timeline.build_timeline(document, libraries, options, sink)` | `Document`, libraries by path (and by entity name for a body) | `timeline.types.Timeline` | `timeline.options.TimelineOptions` |
 | bake | `bake.bake_timeline(timeline, options, sink, progress)` | `Timeline` | the written files | `bake.options.BakeOptions` |
 
 | `pipeline` function | stages it runs | returns |
 |---|---|---|
 | `validate(path, FrontOptions, sink)` | front | `Document` or None |
-| `simulate(path, FrontOptions, TimelineOptions, sink)` | front, library (each distinct library once, then the model resources), timeline | `Timeline` or None |
+| `simulate(path, FrontOptions, TimelineOptions, sink)` | front, library (each distinct library once, then each entity's model as its body: `entity_bodies`, once per library and model), timeline | `Timeline` or None |
 | `bake(path, FrontOptions, BakeOptions, sink, progress)` | simulate, then bake | the `Timeline` once the files are written |
 | `lint(paths, sink)` | the library's lint rules | nothing (diagnostics in the sink) |
 
@@ -314,11 +315,13 @@ node), `align.py` and `passes.py` (aligned gestures, planned in passes), `body.p
   `NAME: Final = _code("S2xx", "slug", ERROR, "summary")`, named after its slug; use it as
   `sink.error(codes.NAME, ...)`; document it in `docs/diagnostics.md` (a test checks).
   A misspelt name fails at import and in mypy; `Sink.add` refuses a plain string.
-- **A bone-map rule** (how a joint of a footage or model is matched to the library's
-  skeleton). The library stage owns the names: footage is fitted to the skeleton in
-  `library/load.py` (`fit`, by joint name) and a model mesh is rebound in
-  `library/model.py` (by joint name). A rule goes there, applied before fitting, so the
-  timeline and bake only ever see skeleton indices.
+- **A bone-map rule** (how a joint of a skeleton is matched to a humanoid bone). The
+  library stage owns the names: `library/humanoid.py` has the conventions (one table
+  each, in `CONVENTIONS`) and the plain-name rules, `library/bonemap.py` the explicit
+  maps; footage is fitted to its library's skeleton by joint name (`library/fitting.py`),
+  and a library is carried onto a model through both humanoid maps (`library/model.py`,
+  `motion/retarget.py`), so the timeline and bake only ever see skeleton indices. A new
+  reader of humanoid maps (a VRM file's) fills a `HumanoidMap`.
 - **An output format.** A writer in `bake/` that turns the `Timeline` (and the baked
   poses) into bytes, like `bake/captions.py` or `bake/trace.py`; a field in
   `bake/options.py`'s `BakeOptions` and its option in `cli.py`; one line in
