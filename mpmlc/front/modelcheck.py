@@ -67,11 +67,14 @@ def check_model(entity: Entity, library: LibraryDecl | None, sink: Sink) -> None
     if names is None:
         return  # unreadable: the bake says exactly why (S254)
     if library is not None:
-        skeleton = (library.path.parent / library.skeleton)
-        try:
-            if skeleton.resolve() == model.resolve():
+        try:  # the library's own skeleton file, only inside its folder (as its loader)
+            folder = library.path.parent.resolve()
+            skeleton = (folder / library.skeleton).resolve()
+            if not skeleton.is_relative_to(folder) or not skeleton.is_file():
+                return  # the library's errors are its loader's to report
+            if skeleton == model.resolve():
                 return
-        except OSError:
+        except (OSError, RuntimeError):
             return
         theirs = (_bvh_joint_names(skeleton) if skeleton.suffix.lower() == ".bvh"
                   else gltf_joint_names(skeleton))

@@ -70,6 +70,15 @@ def read_sidecar(path: Path, sink: Sink) -> BoneMapDecl | None:
     from mpmlc.xmlsafe import check_encoding, parse, read_bytes
 
     file = str(path)
+    try:  # beside the model, and staying there: a symlink out of its folder is refused
+        inside = path.resolve().is_relative_to(path.parent.resolve())
+    except (OSError, RuntimeError):
+        inside = False
+    if not inside:
+        sink.error(codes.BONE_MAP, "bone map: the file leaves the model's folder (a symlink "
+                   "elsewhere; refused)", Span(file),
+                   hint="put the bone map itself beside the model")
+        return None
     data = read_bytes(path, sink, codes.BONE_MAP)
     text = check_encoding(data, file, sink, codes.BONE_MAP) if data is not None else None
     root = (parse(data, file, sink, codes.BONE_MAP)

@@ -126,3 +126,16 @@ def test_validate_finds_the_same_without_numpy(tmp_path: Path) -> None:
     result = subprocess.run([sys.executable, "-m", "mpmlc", "validate", str(doc), "--no-color"],
                             check=False, capture_output=True, text=True)
     assert result.returncode == 1 and "error[LP004]" in result.stderr and "'hipz'" in result.stderr
+
+
+def test_a_sidecar_symlinked_out_of_the_models_folder_is_refused(tmp_path: Path) -> None:
+    doc = _setup(tmp_path / "doc", GOOD)
+    outside = tmp_path / "elsewhere.xml"
+    outside.write_text(GOOD, encoding="utf-8")
+    sidecar = tmp_path / "doc" / "RiggedFigure" / "RiggedFigure.bones.xml"
+    sidecar.unlink()
+    sidecar.symlink_to(outside)
+    result = CliRunner().invoke(main, ["bake", str(doc), "-o", str(tmp_path / "o.glb")])
+    assert result.exit_code == 1
+    assert "error[LP004]: bone map: the file leaves the model's folder" in result.stderr
+    assert not (tmp_path / "o.glb").exists()
