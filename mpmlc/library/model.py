@@ -21,7 +21,7 @@ from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.gltf_footage import GltfFile
 from mpmlc.library.types import Library, Skeleton
 from mpmlc.motion.blend import SampleTrack
-from mpmlc.motion.retarget import RetargetPlan, Skel, plan_retarget
+from mpmlc.motion.retarget import DegenerateBody, RetargetPlan, Skel, plan_retarget
 
 
 def read_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
@@ -140,8 +140,15 @@ def body_library(library: Library, model: Skeleton, sink: Sink, span: Span) -> L
                   f"{', '.join(dropped)}", span,
                   hint="map them in the model's bone map if it has such joints")
     root = source.root
-    plan = plan_retarget(_skel(source), _skel(model), np.asarray(source.rest_rotations),
-                         np.asarray(source.rest_translations[root]))
+    try:
+        plan = plan_retarget(_skel(source), _skel(model), np.asarray(source.rest_rotations),
+                             np.asarray(source.rest_translations[root]))
+    except DegenerateBody as exc:
+        sink.error(codes.MODEL_UNUSABLE, f"the library cannot be retargeted onto the model: "
+                   f"{exc} (in the model's or the library's rest pose)", span,
+                   hint="check the bone map: hips, head and both upper arms must be where "
+                        "a body has them")
+        return None
     rest = plan.rotations(np.asarray(source.rest_rotations)[None])[0]
     translations = np.array(model.rest_translations, dtype=np.float64)
     translations[model.root] = plan.root_translation(

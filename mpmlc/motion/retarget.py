@@ -98,13 +98,26 @@ def shortest_arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _unit(v: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v)
-    return v / n if n > 1e-12 else v
+    return v / n if n > 1e-9 else np.zeros_like(v)
+
+
+class DegenerateBody(ValueError):
+    """Hips, head and upper arms that do not span a frame (they coincide or line up)."""
 
 
 def body_frame(up: np.ndarray, across: np.ndarray) -> np.ndarray:
-    """The body's frame as a rotation (4,): columns across (x), up (y), forward (z)."""
-    y = _unit(up)
-    x = _unit(across - np.dot(across, y) * y)
+    """The body's frame as a rotation (4,): columns across (x), up (y), forward (z);
+    DegenerateBody when `up` is zero or `across` (nearly) parallel to it."""
+    up_length = float(np.linalg.norm(up))
+    across_length = float(np.linalg.norm(across))
+    if not (np.isfinite(up_length) and np.isfinite(across_length)) or up_length < 1e-9 \
+            or across_length < 1e-9:
+        raise DegenerateBody("the hips, head and upper arms do not span a body frame")
+    y = up / up_length
+    side = across - np.dot(across, y) * y
+    if np.linalg.norm(side) < 0.05 * across_length:  # within 3 degrees of the spine
+        raise DegenerateBody("the upper arms lie along the line from the hips to the head")
+    x = side / np.linalg.norm(side)
     return quat.from_matrix(np.stack([x, y, np.cross(x, y)], axis=-1))
 
 

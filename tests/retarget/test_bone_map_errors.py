@@ -139,3 +139,18 @@ def test_a_sidecar_symlinked_out_of_the_models_folder_is_refused(tmp_path: Path)
     assert result.exit_code == 1
     assert "error[LP004]: bone map: the file leaves the model's folder" in result.stderr
     assert not (tmp_path / "o.glb").exists()
+
+
+def test_a_map_that_puts_the_arms_on_the_spine_is_s254_not_nan(tmp_path: Path) -> None:
+    swaps = (('"leftUpperArm" joint="arm_joint_L_1"', '"leftUpperArm" joint="torso_joint_2"'),
+             ('"spine" joint="torso_joint_2"', '"spine" joint="arm_joint_L_1"'),
+             ('"rightUpperArm" joint="arm_joint_R_1"', '"rightUpperArm" joint="torso_joint_3"'),
+             ('"chest" joint="torso_joint_3"', '"chest" joint="arm_joint_R_1"'))
+    bones = GOOD
+    for a, b in swaps:
+        bones = bones.replace(a, b)
+    doc = _setup(tmp_path, bones)
+    result = CliRunner().invoke(main, ["bake", str(doc), "-o", str(tmp_path / "o.glb")])
+    assert result.exit_code == 1, result.output
+    assert "error[S254]: the library cannot be retargeted onto the model" in result.stderr
+    assert not (tmp_path / "o.glb").exists()
