@@ -141,11 +141,18 @@ RESOURCE_ESCAPE: Final = _code(
     "a resource path that leaves the document folder and every resource folder")
 BAD_LIBRARY: Final = _code(
     "S252", "bad-library", ERROR, "the entity's motion library has errors (run lint-phases on it)")
-MODEL_UNUSABLE: Final = _code(
-    "S254", "model-unusable", WARNING,
-    "a model resource that cannot be read or does not fit the motion library's skeleton")
 NO_HUMAN_ENTITY: Final = _code(
     "S253", "no-human-entity", NOTE, "an entity whose type is not human is a static prop")
+MODEL_UNUSABLE: Final = _code(
+    "S254", "model-unusable", ERROR,
+    "an entity's model has no usable skinned skeleton, or the library cannot be retargeted "
+    "onto it")
+RETARGET_DROPPED: Final = _code(
+    "S255", "retarget-dropped", NOTE,
+    "bones of the motion library that the entity's model lacks (their motion is dropped)")
+TEXTURES_DROPPED: Final = _code(
+    "S256", "textures-dropped", NOTE,
+    "the textures of an entity's model are not carried into the bake (their factors are)")
 UNUSED_PERCEPTION: Final = _code(
     "S260", "unused-perception", NOTE, "a perception that no task starts on")
 # --- T3xx: the timeline --------------------------------------------------------------------
@@ -180,6 +187,16 @@ FOOTAGE_UNREADABLE: Final = _code(
 SKELETON_MISMATCH: Final = _code(
     "LP003", "skeleton-mismatch", ERROR,
     "a footage animates a joint the skeleton lacks, or the skeleton is not a tree")
+BONE_MAP: Final = _code(
+    "LP004", "bone-map", ERROR,
+    "a bone map names an unknown humanoid bone or joint, names one twice, or leaves a "
+    "required bone unmapped")
+BAD_REST_POSE: Final = _code(
+    "LP005", "bad-rest-pose", ERROR,
+    "a declared rest pose whose footage, frame or time cannot be used")
+BONE_MAP_USED: Final = _code(
+    "LP006", "bone-map-used", NOTE,
+    "the humanoid bone map a skeleton was given (lint-phases -v)")
 BOUNDARY_COUNT: Final = _code(
     "LP010", "boundary-count", ERROR, "a sample without exactly n + 1 boundaries for n phases")
 BOUNDARY_ORDER: Final = _code(

@@ -13,28 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
-from mpmlc.library.decl import MotionDecl, SampleDecl
+from mpmlc.library.decl import LibraryDecl, MotionDecl, SampleDecl
+from mpmlc.library.fitting import fit, resolve
 from mpmlc.library.footage import Footage
 from mpmlc.library.reader import read_library_decl
 from mpmlc.library.rules import run_rules
 from mpmlc.library.types import Library, LoadedLibrary, MotionData, Skeleton
-from mpmlc.motion import quat
-from mpmlc.motion.blend import SampleTrack
-
-
-def resolve(library: Path, relative: str) -> Path | None:
-    """The file a footage or skeleton path names: relative to the library file and, once
-    symlinks are resolved, inside its folder; None (refused) for an absolute path or one
-    that leaves the folder, so nothing outside a library is ever read."""
-    given = Path(relative)
-    if given.is_absolute() or not relative.strip():
-        return None
-    folder = library.parent.resolve()
-    try:
-        real = (folder / given).resolve()
-    except (OSError, RuntimeError):  # a symlink loop: reported as missing
-        return folder / given
-    return real if real.is_relative_to(folder) else None
 
 
 def _refused(what: str, value: str, library: Path, span: Span, sink: Sink) -> None:
@@ -59,6 +43,12 @@ def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
         skeleton = None
     else:
         skeleton = read_skeleton(skeleton_file, decl.skeleton_scale, sink, decl.span)
+    if skeleton is not None:
+        from mpmlc.library.restpose import apply_rest_pose
+
+        skeleton = apply_rest_pose(decl, skeleton, sink)
+    if skeleton is not None:
+        skeleton = with_humanoid(skeleton, decl, sink)
     loaded = LoadedLibrary(decl, skeleton)
     files: dict[Path, object] = {}
     for motion in decl.motions:
@@ -102,41 +92,37 @@ def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
     return loaded
 
 
-def fit(footage: Footage, skeleton: Skeleton, sample: SampleDecl,
-        sink: Sink) -> SampleTrack | None:
-    """A footage on every skeleton joint: joints it does not animate keep their rest
-    rotation; the root translation is the footage's (else the rest translation).
-    LP003 when it animates a joint the skeleton lacks."""
-    index = {n: j for j, n in enumerate(skeleton.names)}
-    unknown = sorted(set(footage.names) - set(index))
-    if unknown:
-        sink.error(codes.SKELETON_MISMATCH,
-                   f"sample '{sample.name}': footage {footage.label} animates "
-                   f"{len(unknown)} joint(s) the skeleton does not have: "
-                   f"{', '.join(unknown[:8])}{' ...' if len(unknown) > 8 else ''}",
-                   sample.span, hint="rename the joints in the footage, or use footage of "
-                   "this skeleton")
-        return None
-    frames = footage.times.shape[0]
-    rest = skeleton.rest_rotations
-    rotations = np.broadcast_to(rest, (frames, *rest.shape)).copy()
-    if footage.names:
-        columns = np.array([index[n] for n in footage.names])
-        rotations[:, columns] = footage.rotations
-    rotations = quat.make_continuous(rotations, axis=0)
-    rotations.setflags(write=False)  # shared by every segment; blend caches what it finds
-    root = skeleton.root
-    moved = footage.translations.get(skeleton.names[root])
-    translations = (moved.copy() if moved is not None
-                    else np.tile(skeleton.rest_translations[root], (frames, 1)))
-    times = footage.times.copy()
-    times.setflags(write=False)  # read-only like the rotations: blend caches the footage
-    translations.setflags(write=False)  # end to end (all samples in one call)
-    return SampleTrack(times, rotations, translations)
+def with_humanoid(skeleton: Skeleton, decl: LibraryDecl, sink: Sink) -> Skeleton | None:
+    """The skeleton with its humanoid map: the library's <BoneMap> (checked: LP004) over
+    the guess from the joint names; a skeleton without a map whose names match no
+    convention stays without one (it can still be baked on itself). LP006 (a note)
+    says which map was used."""
+    import dataclasses
+
+    from mpmlc.library.bonemap import humanoid_map
+    from mpmlc.library.humanoid import guess_map
+
+    label = f"the skeleton {decl.skeleton}"
+    if decl.bone_map is None:
+        guess = guess_map(skeleton.names)
+        if guess.missing():
+            return skeleton
+        found = guess
+    else:
+        mapped = humanoid_map(skeleton.names, decl.bone_map, sink, decl.span, label,
+                              "add <Bone> elements to the library's <BoneMap>")
+        if mapped is None:
+            return None
+        found = mapped
+    sink.note(codes.BONE_MAP_USED, f"{label}: humanoid bones by {found.how}: "
+              f"{found.describe(skeleton.names)}", decl.bone_map.span if decl.bone_map
+              else decl.span)
+    return dataclasses.replace(skeleton, humanoid=found)
 
 
 STRUCTURAL = (codes.LIBRARY_SCHEMA, codes.FOOTAGE_UNREADABLE, codes.SKELETON_MISMATCH,
-              codes.BOUNDARY_COUNT, codes.BOUNDARY_ORDER, codes.BAD_POSITION, codes.BAD_VALUES)
+              codes.BONE_MAP, codes.BAD_REST_POSE, codes.BOUNDARY_COUNT, codes.BOUNDARY_ORDER,
+              codes.BAD_POSITION, codes.BAD_VALUES)
 
 
 def load_library(path: Path, sink: Sink) -> Library | None:

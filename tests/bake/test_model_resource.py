@@ -1,5 +1,7 @@
 """An entity's model resource on a BVH library (whose skeleton has no mesh): loaded by
-the library stage, with a warning (S254) when it cannot be used, never silently."""
+the library stage and baked as the body (issue 12: the model is the body): by joint name
+when it rigs the library's skeleton, retargeted when it is another humanoid, and an
+error (S254) when it cannot play the library, never silently replaced."""
 
 from __future__ import annotations
 
@@ -45,8 +47,8 @@ def _bake(tmp_path: Path, model: str) -> tuple[int, str, pygltflib.GLTF2 | None]
 
 
 def _vertex_count(gltf: pygltflib.GLTF2) -> int:
-    mesh = gltf.meshes[0]
-    return sum(gltf.accessors[p.attributes.POSITION].count for p in mesh.primitives)
+    mesh = gltf.meshes[0]  # primitives may share one vertex array (one per material)
+    return sum(gltf.accessors[a].count for a in {p.attributes.POSITION for p in mesh.primitives})
 
 
 def _model_vertices(path: Path) -> int:
@@ -61,11 +63,41 @@ def test_a_model_that_fits_the_skeleton_is_baked_as_the_body(tmp_path: Path) -> 
     assert _vertex_count(gltf) == _model_vertices(DATA / "footage" / "skel.glb")
 
 
-def test_a_model_with_other_joints_is_a_warning_and_capsules(tmp_path: Path) -> None:
+def test_another_humanoid_model_plays_the_library_retargeted(tmp_path: Path) -> None:
+    """The girl's model (VRM joint names) on the BVH library (plain names): was a warning
+    and capsules; now the library is retargeted onto her and she is the body."""
     code, out, gltf = _bake(tmp_path, "girl.glb")
-    found = json.loads(out)
-    assert code == 0 and gltf is not None
-    assert [(d["code"], d["severity"]) for d in found] == [("S254", "warning")]
-    assert "girl.glb" in found[0]["message"] and "capsules" in found[0]["message"]
+    assert code == 0, out
+    assert [d["code"] for d in json.loads(out) if d["severity"] != "note"] == []
+    assert gltf is not None
+    assert _vertex_count(gltf) == _model_vertices(GIRL)
+    joints = [gltf.nodes[j].name for j in gltf.skins[0].joints]
+    assert joints[:3] == ["hips", "spine", "chest"]
+
+
+def test_a_library_that_is_not_humanoid_cannot_play_on_a_named_model(tmp_path: Path) -> None:
+    from tests.library.footage_gen import JOINTS, bvh_text, nod
+
+    renamed = tuple((f"J{k}", parent, offset, end)
+                    for k, (_, parent, offset, end) in enumerate(JOINTS))
+    _bake(tmp_path, "girl.glb")  # the files; the bake itself is redone below
+    lib = tmp_path / "lib"
+    (lib / "footage" / "skel.bvh").write_text(bvh_text(lambda t: {}, 0.0, joints=renamed))
+    (lib / "footage" / "nod.bvh").write_text(bvh_text(
+        lambda t: {"J4": nod(t)["Head"]}, 1.5, joints=renamed))
+    (lib / "library.xml").write_text(
+        '<MotionLibrary version="1.0" skeleton="footage/skel.bvh">'
+        '<Motion name="nod" kind="gesture"><Phase name="down"/><Phase name="up"/>'
+        '<Phase name="back"/><Sample name="nod" footage="footage/nod.bvh" position="">'
+        '<Boundary time="0"/><Boundary time="0.4"/><Boundary time="0.8"/>'
+        '<Boundary time="1.2"/></Sample></Motion></MotionLibrary>', encoding="utf-8")
+    out_file = tmp_path / "out.glb"
+    out_file.unlink()
+    result = CliRunner().invoke(main, ["bake", str(tmp_path / "model.mpml"), "-o",
+                                       str(out_file), "--format", "json"])
+    assert result.exit_code == 1
+    found = json.loads(result.stdout)
+    assert [(d["code"], d["severity"]) for d in found] == [("S254", "error")]
+    assert "has no humanoid bone map" in found[0]["message"]
     assert found[0]["span"]["line"] == 7  # the model Resource
-    assert _vertex_count(gltf) != _model_vertices(GIRL)  # the capsule figure
+    assert not out_file.exists()

@@ -35,14 +35,18 @@ def test_three_js_plays_the_mouth(bake_dir: Path) -> None:
     pick = times[::7]
     result = run_json([node, str(HERE / "three_morph.mjs"), str(bake.path)]
                       + [repr(float(t)) for t in pick])
-    assert result["tracks"] == ["yuki_body.morphTargetInfluences"]
-    theirs = result["meshes"]["yuki_body"]
-    names = tuple(theirs)
-    ours = morph_weights(bake.timeline, "yuki", names, pick)
-    for k, name in enumerate(names):
-        # float32 key times and values: within 1e-4, as the rotations (test_e2e_clients)
-        assert np.abs(np.array(theirs[name]) - ours[:, k]).max() < 1e-4, name
-    assert max(theirs["aa"]) > 0.9 and min(theirs["aa"]) == 0.0
+    # three.js makes one mesh per glTF primitive (per material), each with the targets
+    meshes = [m for m in result["meshes"] if m.startswith("yuki_body")]
+    assert meshes and sorted(result["tracks"]) == sorted(
+        f"{m}.morphTargetInfluences" for m in meshes)
+    for mesh in meshes:
+        theirs = result["meshes"][mesh]
+        names = tuple(theirs)
+        ours = morph_weights(bake.timeline, "yuki", names, pick)
+        for k, name in enumerate(names):
+            # float32 key times and values: within 1e-4, as the rotations (test_e2e_clients)
+            assert np.abs(np.array(theirs[name]) - ours[:, k]).max() < 1e-4, (mesh, name)
+        assert max(theirs["aa"]) > 0.9 and min(theirs["aa"]) == 0.0
 
 
 def test_blender_renders_an_open_mouth_when_she_speaks(bake_dir: Path, tmp_path: Path) -> None:

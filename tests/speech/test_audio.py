@@ -70,6 +70,14 @@ def token_onsets(text: str, events: list[tuple[int, int]]) -> dict[int, float]:
         inside = [i for i, (a, b) in enumerate(tokens) if a <= position - 1 < b]
         if inside:
             starts.setdefault(inside[0] + 1, millis / 1000.0)
+    # a token without a word event of its own (1.51 reads "am a" as one word, reported at
+    # "a") begins where the next one does (docs/speech.md)
+    following = None
+    for n in range(len(tokens), 0, -1):
+        if n in starts:
+            following = starts[n]
+        elif following is not None:
+            starts[n] = following
     return starts
 
 

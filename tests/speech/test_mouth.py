@@ -116,20 +116,42 @@ def test_a_jaw_opens_when_there_are_no_mouth_targets(tmp_path: Path) -> None:
     assert jaw_rotations(timeline, track.entity.name, skeleton, times, rest) is rest
 
 
+def _own_skeleton_library(folder: Path, jaw: bool) -> None:
+    """A library on a skeleton of no naming convention (so it plays on its own skeleton,
+    drawn as capsules, not retargeted onto the girl: docs/characters.md), with a `Jaw`
+    joint or without, and one motion `nod`."""
+    from tests.library.footage_gen import bvh_text, nod
+
+    joints: tuple[tuple[str, int, tuple[float, float, float],
+                        tuple[float, float, float] | None], ...] = (
+        ("Base", -1, (0, 0, 0), None), ("Trunk", 0, (0, 30, 0), None),
+        ("Head", 1, (0, 30, 0), (0, 15, 0)))
+    if jaw:
+        joints = (*joints, ("Jaw", 2, (0, 2, 3), (0, -1, 4)))
+    (folder / "skel.bvh").write_text(bvh_text(lambda t: {}, 0.0, joints=joints), "utf-8")
+    (folder / "nod.bvh").write_text(bvh_text(nod, 1.5, joints=joints), "utf-8")
+    (folder / "own.xml").write_text(
+        '<MotionLibrary version="1.0" skeleton="skel.bvh" transitionRate="0.5">'
+        '<Motion name="nod" kind="gesture"><Phase name="down"/><Phase name="up"/>'
+        '<Phase name="back"/><Sample name="nod" footage="nod.bvh" position="">'
+        '<Boundary time="0"/><Boundary time="0.4"/><Boundary time="0.8"/>'
+        '<Boundary time="1.5"/></Sample></Motion></MotionLibrary>', "utf-8")
+    (folder / "own.mpml").write_text(
+        '<MPML3D version="1.0"><Head><Scene name="j"><Entity type="human" name="bo">'
+        '<Resource type="motions">own.xml</Resource></Entity></Scene></Head>'
+        '<Body startImmediately="t"><Task name="t"><Action>bo.gesture("nod")'
+        '</Action><Action>bo.speak("Hello, how are you?")</Action></Task></Body>'
+        '</MPML3D>', encoding="utf-8")
+
+
 def test_no_mouth_and_no_jaw_is_a_note(tmp_path: Path) -> None:
     from click.testing import CliRunner
 
     from mpmlc.cli import main
 
-    libraries = Path(__file__).resolve().parents[1] / "data" / "libraries"
-    doc = tmp_path / "bvh.mpml"
-    doc.write_text('<MPML3D version="1.0"><Head><Scene name="b"><Entity type="human" name="bo">'
-                   '<Resource type="motions">clean.xml</Resource></Entity></Scene></Head>'
-                   '<Body startImmediately="t"><Task name="t"><Action>bo.speak("Hello.")'
-                   '</Action><Action>bo.gesture("nod")</Action></Task></Body></MPML3D>',
-                   encoding="utf-8")
-    result = CliRunner().invoke(main, ["bake", str(doc), "-o", str(tmp_path / "b.glb"),
-                                       "--resources", str(libraries), "-v"])
+    _own_skeleton_library(tmp_path, jaw=False)
+    result = CliRunner().invoke(main, ["bake", str(tmp_path / "own.mpml"), "-o",
+                                       str(tmp_path / "b.glb"), "-v"])
     assert result.exit_code == 0, result.output
     assert "note[G506]" in result.output and "bo speaks" in result.output
     assert (tmp_path / "b.wav").exists()  # the audio is still written
@@ -141,26 +163,11 @@ def test_a_bvh_character_with_a_jaw_moves_it_in_the_bake(tmp_path: Path) -> None
     from click.testing import CliRunner
 
     from mpmlc.cli import main
-    from tests.library.footage_gen import JOINTS, bvh_text, nod
 
-    joints = (*JOINTS, ("Jaw", 4, (0, 2, 3), (0, -1, 4)))
-    (tmp_path / "skel.bvh").write_text(bvh_text(lambda t: {}, 0.0, joints=joints), "utf-8")
-    (tmp_path / "nod.bvh").write_text(bvh_text(nod, 1.5, joints=joints), "utf-8")
-    (tmp_path / "jaw.xml").write_text(
-        '<MotionLibrary version="1.0" skeleton="skel.bvh" transitionRate="0.5">'
-        '<Motion name="nod" kind="gesture"><Phase name="down"/><Phase name="up"/>'
-        '<Phase name="back"/><Sample name="nod" footage="nod.bvh" position="">'
-        '<Boundary time="0"/><Boundary time="0.4"/><Boundary time="0.8"/>'
-        '<Boundary time="1.5"/></Sample></Motion></MotionLibrary>', "utf-8")
-    doc = tmp_path / "jaw.mpml"
-    doc.write_text('<MPML3D version="1.0"><Head><Scene name="j"><Entity type="human" name="bo">'
-                   '<Resource type="motions">jaw.xml</Resource></Entity></Scene></Head>'
-                   '<Body startImmediately="t"><Task name="t"><Action>bo.gesture("nod")'
-                   '</Action><Action>bo.speak("Hello, how are you?")</Action></Task></Body>'
-                   '</MPML3D>', encoding="utf-8")
+    _own_skeleton_library(tmp_path, jaw=True)
     out = tmp_path / "jaw.glb"
-    result = CliRunner().invoke(main, ["bake", str(doc), "-o", str(out), "--trace",
-                                       str(tmp_path / "jaw.json"), "-v"])
+    result = CliRunner().invoke(main, ["bake", str(tmp_path / "own.mpml"), "-o", str(out),
+                                       "--trace", str(tmp_path / "jaw.json"), "-v"])
     assert result.exit_code == 0, result.output
     assert "G506" not in result.output
     gltf = pygltflib.GLTF2().load(str(out))
