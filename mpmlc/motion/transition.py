@@ -40,6 +40,13 @@ MAX_DURATION = 2.0
 # limb length of 0) still gets a short Bezier head and tail, so the velocity at the
 # junctions is matched in every case.
 MIN_FRACTION = 0.05
+# Deviation from the paper (docs/bake.md): a rotation's head and tail Beziers last at
+# least this fraction of dur_max. With the paper's f_i, a light joint (a finger, a hand:
+# a small limb length l_i gives a small f_i) leaves its junction and joins the
+# constant-speed straight interpolation within a few milliseconds, which reads as
+# mechanical; with f_i >= 0.5 it eases in and out over the whole transition. The blend
+# still starts and ends exactly at the junctions' values and velocities (C1).
+EASE_FRACTION = 0.5
 # Largest rotation from a junction to its tangent control point (|omega| f_i dur_max / 3).
 # A faster junction gets a shorter head (or tail) Bezier instead: still exactly C1, and
 # the quaternion Bezier and the tr0/tr1 slerp stay far from antipodal (no pops).
@@ -171,6 +178,7 @@ def plan_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: 
     durations = k * lengths * np.append(per_rot, per_root) / 2.0
     dur_max = float(np.clip(np.max(durations), MIN_DURATION, MAX_DURATION))
     f = np.clip(durations / dur_max, MIN_FRACTION, 1.0)
+    f[:-1] = np.maximum(f[:-1], EASE_FRACTION)  # rotations only; the root keeps eq. 5
 
     def capped(w: Array) -> Array:
         speed = np.linalg.norm(w, axis=-1) * dur_max / 3.0

@@ -163,7 +163,29 @@ def test_duration_eq5_examples() -> None:
     # P = 2 * angle (b1 = b0, b2 = b3), dur = k l P / 2 = k l angle
     assert np.allclose(plan.durations, [0.5, 0.125, 0.0])
     assert plan.duration == 0.5
-    assert np.allclose(plan.fractions, [1.0, 0.25, 0.05])
+    # eq. 5 gives 0.25 to the second joint; rotations ease over at least half (the
+    # documented deviation, EASE_FRACTION); the root keeps its floor
+    assert np.allclose(plan.durations / plan.duration, [1.0, 0.25, 0.0])
+    assert np.allclose(plan.fractions, [1.0, 0.5, 0.05])
+
+
+def test_a_light_joint_eases_instead_of_snapping_onto_the_straight_line() -> None:
+    """A finger (limb 2 cm) that moves 35 degrees in a transition whose duration an arm
+    (limb 50 cm, 1 rad) sets: eq. 5 gives it f = 0.014 (floored to 0.05), so it would
+    reach the constant-speed straight interpolation within 0.05 dur_max; eased, its
+    acceleration stays near what a smooth start and stop over dur_max need."""
+    still = Junction(quat.identity((2,)), np.zeros((2, 3)), np.zeros(3), np.zeros(3))
+    end = Junction(quat.exp_map([[0, 0, 1.0], [0, 0, np.radians(35.0)]]), np.zeros((2, 3)),
+                   np.zeros(3), np.zeros(3))
+    plan = plan_transition(still, end, [0.5, 0.02], k=0.5)
+    dur = plan.duration
+    t = np.linspace(0.0, dur, 2001)
+    rot, _ = evaluate_transition(plan, t)
+    angle = np.unwrap(2.0 * np.arctan2(rot[:, 1, 2], rot[:, 1, 3]))
+    accel = np.abs(np.gradient(np.gradient(angle, t), t))[5:-5].max()
+    # a smoothstep over dur_max peaks at 6 angle / dur^2; eased over half of it: 9.9;
+    # the paper's fraction floor (0.05): 75
+    assert accel < 12.0 * np.radians(35.0) / dur ** 2
 
 
 def test_junction_schemes_agree_on_smooth_motion() -> None:
