@@ -205,7 +205,7 @@ BAD_POSITION: Final = _code(
 SAME_POSITION: Final = _code(
     "LP021", "same-position", ERROR, "two samples of one motion at the same position")
 EXPRESSION_HOLE: Final = _code(
-    "LP022", "expression-hole", WARNING, "a point of the adverb box far from every sample")
+    "LP022", "expression-hole", WARNING, "the samples do not cover the adverb box")
 HOLD_NOT_STILL: Final = _code(
     "LP030", "hold-not-still", ERROR,
     "a hold phase whose start and end differ in pose or angular velocity")

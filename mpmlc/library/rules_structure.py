@@ -2,7 +2,8 @@
 
 Tolerances (docs/library.md): boundaries may lie up to TIME_SLACK outside the footage
 (hand-typed times against float32 key times); a phase is short below 1/60 s; two
-positions are the same closer than SAME_POSITION in the normalised [0, 1] box.
+positions are the same closer than SAME_POSITION in the normalised [0, 1] box; a sample
+within COVER_SLACK of an adverb's min or max covers that end of its range.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ SHORT_PHASE = 1.0 / 60.0  # seconds: one frame at 60 fps
 SAME_POSITION = 1e-6  # normalised units
 HOLE_GRID = {1: 201, 2: 41, 3: 16, 4: 8}  # points per axis; above 4 adverbs: random points
 HOLE_RANDOM = 4096
+COVER_SLACK = 1e-4  # normalised: a sample this near an adverb's min or max covers it
 
 
 def _where(motion: str, sample: str) -> str:
@@ -136,29 +138,51 @@ def check_same_positions(lib: LoadedLibrary, sink: Sink) -> None:
 
 
 def check_expression_holes(lib: LoadedLibrary, sink: Sink) -> None:
-    """LP022: the point of the adverb box farthest from every sample, against
-    (half the box diagonal) / K^(1/D), in normalised units."""
+    """LP022: the samples do not cover the adverb box. A Shepard blend cannot
+    extrapolate, so every adverb's range must be spanned by the samples (one at its min
+    and one at its max, COVER_SLACK normalised); and no point of the box may be farther
+    from every sample than half the cell diagonal of a regular grid of K samples spanning
+    the box, 0.5 sqrt(D) / (K^(1/D) - 1), in normalised units."""
     for motion in lib.decl.motions:
         p = _normalised(motion)
-        if p is None:
-            continue
+        if p is None or p.shape[0] < 2:
+            continue  # one sample plays for every value: nothing to extrapolate
         dims, count = p.shape[1], p.shape[0]
+        lo = np.array([a.min for a in motion.adverbs])
+        hi = np.array([a.max for a in motion.adverbs])
+        gaps = [(d, end) for d in range(dims) for end in (0.0, 1.0)
+                if np.min(np.abs(p[:, d] - end)) > COVER_SLACK]
+        if gaps:
+            d, end = gaps[0]
+            adverb = motion.adverbs[d]
+            reach = (p[:, d].min() if end == 0.0 else p[:, d].max()) * (hi[d] - lo[d]) + lo[d]
+            side = "min" if end == 0.0 else "max"
+            sink.warning("LP022", f"motion '{motion.name}': no sample at the {side} of adverb "
+                         f"'{adverb.name}' ({fmt_value(adverb.min if end == 0.0 else adverb.max)}"
+                         f"); the samples reach {fmt_value(float(reach))}, and a blend cannot "
+                         f"extrapolate: {adverb.name} beyond that pulls back toward the "
+                         "other samples", motion.span,
+                         hint=f"add a sample at {adverb.name}={fmt_value(adverb.min if end == 0.0 else adverb.max)}")
+            continue
         points = _box_points(dims)
         nearest = np.sqrt(((points[:, None, :] - p[None, :, :]) ** 2).sum(-1)).min(axis=1)
         worst = int(np.argmax(nearest))
-        limit = 0.5 * math.sqrt(dims) / count ** (1.0 / dims)
-        # samples at the cell centres pass; 1e-4 allows for positions written with six
-        # significant digits (1/6 as 0.166667)
+        per_axis = count ** (1.0 / dims)
+        limit = 0.5 * math.sqrt(dims) / (per_axis - 1.0)
+        # a regular grid spanning the box passes; 1e-4 allows for positions written with
+        # six significant digits
         if nearest[worst] > limit * (1 + 1e-4):
-            lo = np.array([a.min for a in motion.adverbs])
-            hi = np.array([a.max for a in motion.adverbs])
             at = lo + points[worst] * (hi - lo)
             where = ", ".join(f"{a.name}={v:.3g}" for a, v in zip(motion.adverbs, at))
             sink.warning(codes.EXPRESSION_HOLE, f"motion '{motion.name}': expression-space hole at "
                          f"({where}): the nearest sample is {nearest[worst]:.3f} away "
-                         f"(normalised), above {limit:.3f} = half the box diagonal / "
-                         f"K^(1/D) for K={count}, D={dims}", motion.span,
+                         f"(normalised), above {limit:.3f} = half the cell diagonal of a "
+                         f"grid of K={count} samples spanning the box (D={dims})", motion.span,
                          hint="add a sample near that point")
+
+
+def fmt_value(v: float) -> str:
+    return f"{v:.6g}"
 
 
 def _box_points(dims: int) -> np.ndarray:

@@ -235,10 +235,11 @@ def test_samples_of_a_motion_are_structurally_similar(library, clips):
 def test_beat_and_show_size_span_their_spaces(library):
     beat = next(m for m in library.iter("Motion") if m.get("name") == "beat")
     pos = {tuple(float(v) for v in s.get("position").split()) for s in beat.findall("Sample")}
-    # the centres of the four cells of the volume x tempo box (see author.cell_centre)
-    assert {(2.5, 0.25), (2.5, 0.75), (7.5, 0.25), (7.5, 0.75)} <= pos
+    # the four corners of the volume x tempo box: a blend cannot extrapolate, so the
+    # samples span each adverb's range
+    assert {(0.0, 0.0), (0.0, 1.0), (10.0, 0.0), (10.0, 1.0)} <= pos
     show = next(m for m in library.iter("Motion") if m.get("name") == "show_size")
-    assert len(show.findall("Sample")) >= 3
+    assert {float(s.get("position")) for s in show.findall("Sample")} == {0.0, 0.5, 1.0}
     assert "stroke" in [p.get("name") for p in show.findall("Phase")]
 
 

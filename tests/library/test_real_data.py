@@ -168,9 +168,9 @@ def test_a_library_of_real_motion_capture_lints_and_loads(tmp_path: Path) -> Non
             '  <Motion name="talk" kind="gesture">\n'
             '    <Adverb name="energy" min="0" max="1" default="0.5"/>\n'
             '    <Phase name="prepare"/><Phase name="stroke"/><Phase name="return"/>\n'
-            + gesture("fluid", "Fluid_gesture.bvh", "0.1666666666667", (0.5, 2, 4, 6))
+            + gesture("fluid", "Fluid_gesture.bvh", "0", (0.5, 2, 4, 6))
             + gesture("fast", "fast_gesture.bvh", "0.5", (0.5, 2, 4, 6))
-            + gesture("strong", "strong_gesture.bvh", "0.8333333333333", (0.5, 3, 9, 14))
+            + gesture("strong", "strong_gesture.bvh", "1", (0.5, 3, 9, 14))
             + "  </Motion>\n</MotionLibrary>\n")
     lib = tmp_path / "mocap.xml"
     lib.write_text(text)

@@ -6,11 +6,11 @@
     <Phase name="raise"/>
     <Phase name="wave"/>
     <Phase name="lower"/>
-    <Sample name="hello_calm" footage="footage.glb" animation="hello_calm" position="0.25">
-      <Boundary time="0.0"/> <Boundary time="0.7"/> <Boundary time="2.808"/> <Boundary time="3.75"/>
+    <Sample name="hello_calm" footage="footage.glb" animation="hello_calm" position="0">
+      <Boundary time="0.0"/> <Boundary time="0.75"/> <Boundary time="2.982"/> <Boundary time="4.0"/>
     </Sample>
-    <Sample name="hello_energetic" footage="footage.glb" animation="hello_energetic" position="0.75">
-      <Boundary time="0.0"/> <Boundary time="0.5"/> <Boundary time="1.988"/> <Boundary time="2.75"/>
+    <Sample name="hello_energetic" footage="footage.glb" animation="hello_energetic" position="1">
+      <Boundary time="0.0"/> <Boundary time="0.6"/> <Boundary time="2.212"/> <Boundary time="3.0"/>
     </Sample>
   </Motion>
   <Motion name="beat" kind="gesture">
@@ -20,16 +20,16 @@
     <Phase name="downstroke"/>
     <Phase name="rebound"/>
     <Phase name="return"/>
-    <Sample name="beat_soft_slow" footage="footage.glb" animation="beat_soft_slow" position="2.5 0.25">
+    <Sample name="beat_soft_slow" footage="footage.glb" animation="beat_soft_slow" position="0 0">
       <Boundary time="0.0"/> <Boundary time="0.55"/> <Boundary time="0.81"/> <Boundary time="1.13"/> <Boundary time="2.0"/>
     </Sample>
-    <Sample name="beat_soft_fast" footage="footage.glb" animation="beat_soft_fast" position="2.5 0.75">
+    <Sample name="beat_soft_fast" footage="footage.glb" animation="beat_soft_fast" position="0 1">
       <Boundary time="0.0"/> <Boundary time="0.3025"/> <Boundary time="0.4455"/> <Boundary time="0.6215"/> <Boundary time="1.25"/>
     </Sample>
-    <Sample name="beat_strong_slow" footage="footage.glb" animation="beat_strong_slow" position="7.5 0.25">
+    <Sample name="beat_strong_slow" footage="footage.glb" animation="beat_strong_slow" position="10 0">
       <Boundary time="0.0"/> <Boundary time="0.55"/> <Boundary time="0.81"/> <Boundary time="1.13"/> <Boundary time="2.0"/>
     </Sample>
-    <Sample name="beat_strong_fast" footage="footage.glb" animation="beat_strong_fast" position="7.5 0.75">
+    <Sample name="beat_strong_fast" footage="footage.glb" animation="beat_strong_fast" position="10 1">
       <Boundary time="0.0"/> <Boundary time="0.3025"/> <Boundary time="0.4455"/> <Boundary time="0.6215"/> <Boundary time="1.25"/>
     </Sample>
   </Motion>
@@ -39,13 +39,13 @@
     <Phase name="stroke"/>
     <Phase name="hold" hold="true"/>
     <Phase name="lower"/>
-    <Sample name="show_size_small" footage="footage.glb" animation="show_size_small" position="0.166667">
+    <Sample name="show_size_small" footage="footage.glb" animation="show_size_small" position="0">
       <Boundary time="0.0"/> <Boundary time="0.55"/> <Boundary time="0.95"/> <Boundary time="1.55"/> <Boundary time="2.25"/>
     </Sample>
     <Sample name="show_size_medium" footage="footage.glb" animation="show_size_medium" position="0.5">
       <Boundary time="0.0"/> <Boundary time="0.55"/> <Boundary time="0.95"/> <Boundary time="1.55"/> <Boundary time="2.25"/>
     </Sample>
-    <Sample name="show_size_large" footage="footage.glb" animation="show_size_large" position="0.833333">
+    <Sample name="show_size_large" footage="footage.glb" animation="show_size_large" position="1">
       <Boundary time="0.0"/> <Boundary time="0.55"/> <Boundary time="0.95"/> <Boundary time="1.55"/> <Boundary time="2.25"/>
     </Sample>
   </Motion>
@@ -84,7 +84,7 @@
   <Motion name="sway" kind="secondary" loop="true">
     <Phase name="cycle"/>
     <Sample name="sway" footage="footage.glb" animation="sway" position="">
-      <Boundary time="0.0"/> <Boundary time="7.0"/>
+      <Boundary time="0.0"/> <Boundary time="9.0"/>
     </Sample>
   </Motion>
 </MotionLibrary>

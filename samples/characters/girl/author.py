@@ -113,6 +113,13 @@ def twist_about(m: np.ndarray, axis: np.ndarray) -> np.ndarray:
     return np.eye(3) if n < 1e-12 else m_from_q(t / n)
 
 
+def rotation_vector(m: np.ndarray) -> np.ndarray:
+    """Axis * angle (radians, at most pi) of a rotation matrix."""
+    q = q_from_m(m)
+    half = np.arctan2(np.linalg.norm(q[:3]), q[3])
+    return q[:3] / np.sin(half) * 2 * half if half > 1e-12 else np.zeros(3)
+
+
 def f32(v: float) -> float:
     """Round to the nearest float32, so JSON numbers equal what accessors store."""
     return float(np.float32(v))
@@ -270,6 +277,25 @@ def pose(**over) -> dict[str, np.ndarray]:
     return p
 
 
+# wrist bend limits (radians): a human wrist deviates toward the little finger by about 30
+# to 35 degrees and toward the thumb by about 20; flexion and extension reach about 70
+ULNAR, RADIAL, FLEX = np.radians(27.0), np.radians(17.0), np.radians(65.0)
+
+
+def soft_limit(x: float, lo: float, hi: float) -> float:
+    """x unchanged near 0, approaching lo < 0 < hi smoothly (tanh), never beyond."""
+    return float(hi * np.tanh(x / hi)) if x >= 0 else float(-lo * np.tanh(x / -lo))
+
+
+def wrist_limit(bend: np.ndarray, s: float) -> np.ndarray:
+    """The wrist's bend (its swing from the forearm, without the twist) kept in the human
+    range: deviation about the palm normal (+Y rotation is toward the little finger on
+    the left, s = 1) and flexion about the thumb axis, each softly limited."""
+    v = rotation_vector(bend)
+    v = np.array([0.0, s * soft_limit(s * v[1], -RADIAL, ULNAR), soft_limit(v[2], -FLEX, FLEX)])
+    return rotvec(v)
+
+
 def solve(p: dict[str, np.ndarray]):
     """Local rotation matrices for a parameter set; returns (R, W, P)."""
     R = {n: np.eye(3) for n in NAMES}
@@ -308,13 +334,19 @@ def solve(p: dict[str, np.ndarray]):
         M_hand = frame(p[f"fdir_{side}"], p[f"palm_{side}"]) @ frame(a, PALM_N).T
         r = M_low.T @ M_hand
         tw = twist_about(r, a)
-        R[f"{side}LowerArm"] = flex @ tw
-        R[f"{side}Hand"] = tw.T @ r
+        # the lower arm is a pure hinge and the wrist joint carries the forearm's twist
+        # (pronation): blends and transitions of hinge rotations about one axis stay in
+        # the hinge plane, which twisted elbows do not
+        R[f"{side}LowerArm"] = flex
+        R[f"{side}Hand"] = tw @ wrist_limit(tw.T @ r, s)
         curl = p[f"curl_{side}"]
         for fi, fname in enumerate(FINGERS):
             if fname == "Thumb":
+                # the thumb flexes toward the palm and, as much, across it toward the
+                # index (opposition): curled, it lies along the fist instead of hanging
+                # below it, and relaxed it does not jut away from the palm
                 td = thumb_dir(s)
-                axis = unit(np.cross(td, PALM_N))
+                axis = unit(0.6 * unit(np.cross(td, PALM_N)) + 0.8 * unit(np.cross(td, a)))
             else:
                 axis = np.cross(a, PALM_N)
             for k, seg in enumerate(SEGMENTS):
@@ -374,6 +406,33 @@ def penetration(W, P) -> float:
     return worst
 
 
+def point_segment_distance(p, a, b) -> float:
+    ab = b - a
+    t = float(np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + ab * t)))
+
+
+def hand_contact(W, P) -> float:
+    """How deep (metres, > 0 is inside) a finger or hand point of one side goes into the
+    other arm (upper arm, forearm, palm and fingers as capsules a little larger than the
+    mesh's ellipsoids)."""
+    worst = -1.0
+    for side, s in SIDES:
+        other = "right" if side == "left" else "left"
+        o = -s
+        palm_end = P[f"{other}Hand"] + W[f"{other}Hand"] @ (0.07 * o * X)
+        capsules = [(P[f"{other}UpperArm"], P[f"{other}LowerArm"], 0.046),
+                    (P[f"{other}LowerArm"], P[f"{other}Hand"], 0.036),
+                    (P[f"{other}Hand"], palm_end, 0.024)]
+        for f in FINGERS:
+            chain = [P[f"{other}{f}{seg}"] for seg in SEGMENTS] + [tip(W, P, other, f)]
+            capsules += [(a, b, 0.011) for a, b in zip(chain, chain[1:])]
+        for p, r in arm_points(W, P, side)[4:]:  # the palm point, finger joints and tips
+            for a, b, rad in capsules:
+                worst = max(worst, rad + r - point_segment_distance(p, a, b))
+    return worst
+
+
 def segment_distance(a0, a1, b0, b1) -> float:
     t = np.linspace(0.0, 1.0, 13)
     A = a0 + (a1 - a0) * t[:, None]
@@ -414,42 +473,51 @@ def lerp(a, b, t):
     return a + (b - a) * t
 
 
-# Samples sit at the centres of the cells of the adverb box (not on its corners), so
-# that no point of the box is farther from its nearest sample than library.md's LP022
-# allows (half the diagonal / K^(1/D)); the box's edges take the nearest sample's style.
-def cell_centre(style: float, count: int) -> float:
-    """Where, in 0..1, the sample with style 0..1 (one of `count` evenly spread) sits."""
-    return round((style * (count - 1) + 0.5) / count, 6)
+def free_arm(side: str, lift: float, forward: float, curl: float = 0.0) -> dict:
+    """Overrides that move the arm a one-handed gesture leaves free a little away from
+    rest (lifted and brought forward, metres; fingers curled by ``curl`` more), so that
+    it follows the body instead of hanging frozen."""
+    return {f"hand_{side}": REST[f"hand_{side}"] + np.array([0.0, lift, forward]),
+            f"curl_{side}": REST[f"curl_{side}"] + curl}
 
 
+# Adverb samples sit at the ends of each adverb's range (a Shepard blend cannot
+# extrapolate, so a range end without a sample pulls back toward the others): with
+# samples at the ends every quantity a motion's adverb names changes monotonically with
+# it (docs/library.md, "The bundled motions").
 def hello_samples() -> list[Sample]:
     out = []
     for name, energy in (("hello_calm", 0.0), ("hello_energetic", 1.0)):
-        amp = lerp(0.07, 0.11, energy)
-        tilt = lerp(0.30, 0.50, energy)
-        beat = lerp(0.34, 0.24, energy)
-        y = lerp(1.47, 1.53, energy)
-        t_raise = lerp(0.70, 0.50, energy)
-        centre = np.array([-0.31, y, 0.12])
-        up = dict(hand_right=centre, pole_right=(-1.0, -0.55, -0.15), fdir_right=(-0.05, 1, 0.05),
+        amp = lerp(0.06, 0.10, energy)
+        tilt = lerp(0.28, 0.45, energy)
+        beat = lerp(0.36, 0.26, energy)
+        y = lerp(1.36, 1.41, energy)
+        t_raise = lerp(0.75, 0.6, energy)
+        # beside the head and forward of it, the palm to the viewer: 20 cm or more from
+        # the face, so that from a three-quarter view the hand never covers the eyes
+        centre = np.array([-0.41, y, 0.17])
+        up = dict(hand_right=centre, pole_right=(-1.0, -0.55, -0.15), fdir_right=(-0.1, 1, 0.05),
                   palm_right=(0.05, 0.0, 1.0), curl_right=(0.1, 0.05, 0.05, 0.08, 0.1),
-                  sh_right=(0.10, 0.0), head=(0.0, -0.08, 0.04), spine=(0.0, -0.05, 0.03))
+                  sh_right=(0.06, 0.0), head=(0.02, -0.12, 0.07), spine=(0.0, -0.06, 0.03),
+                  **free_arm("left", 0.03, 0.05))
         keys = [(0.0, pose()), (t_raise, pose(**up))]
         t = t_raise
         sides = [1, -1, 1, -1, 1, -1]  # 3 waves: in, out, in, out, in, out
         for k, sd in enumerate(sides):
             t += beat if k else beat * 0.6
             hand = centre + np.array([sd * amp, -0.01 * (1 if sd > 0 else 0), 0.0])
-            keys.append((t, pose(**{**up, "hand_right": hand,
-                                    "fdir_right": (sd * tilt, 1.0, 0.05)})))
+            # the head nods a little with the waves and the trunk leans into them
+            head = (0.02 + 0.05 * (k % 2), -0.12 - 0.03 * sd, 0.07 - 0.03 * sd)
+            keys.append((t, pose(**{**up, "hand_right": hand, "head": head,
+                                    "spine": (0.01 * (k % 2), -0.06 - 0.015 * sd, 0.03),
+                                    "fdir_right": (sd * tilt - 0.1, 1.0, 0.05)})))
         t += beat * 0.6
         keys.append((t, pose(**up)))
         t_wave_end = t
-        t_end = t + lerp(0.75, 0.6, energy)
+        t_end = t + lerp(0.8, 0.65, energy)
         t_end = np.ceil(t_end * 4) / 4
         keys.append((t_end, pose()))
-        out.append(Sample(name, (cell_centre(energy, 2),), keys,
-                          [0.0, t_raise, round(t_wave_end, 4), t_end]))
+        out.append(Sample(name, (energy,), keys, [0.0, t_raise, round(t_wave_end, 4), t_end]))
     return out
 
 
@@ -466,18 +534,23 @@ def beat_samples() -> list[Sample]:
             mid = np.array([-0.205, 1.11 + amp * 0.15, 0.31])
             common = dict(pole_right=(-1.0, -0.9, -0.2), palm_right=(0.55, -0.75, 0.1),
                           curl_right=(0.35, 0.35, 0.45, 0.55, 0.6), sh_right=(0.03, 0.05))
+            # the head nods with the stroke and the trunk leans into it; the free arm
+            # follows a little
             k_top = pose(hand_right=top, fdir_right=(0.05, 0.15, 1.0),
-                         spine=(-0.02 * v, -0.04, 0.0), head=(0.0, -0.04, 0.0), **common)
+                         spine=(-0.01 - 0.01 * v, -0.05, 0.0), head=(-0.03, -0.07, 0.02),
+                         **free_arm("left", 0.015, 0.04), **common)
             k_bot = pose(hand_right=bottom, fdir_right=(0.05, -0.35 - 0.2 * v, 1.0),
-                         spine=(0.05 * v, -0.05, 0.0), head=(0.06 * v, -0.04, 0.0), **common)
+                         spine=(0.02 + 0.04 * v, -0.06, 0.0), head=(0.04 + 0.03 * v, -0.05, 0.0),
+                         **free_arm("left", 0.01, 0.05), **common)
             k_mid = pose(hand_right=mid, fdir_right=(0.05, 0.0, 1.0),
-                         spine=(0.0, -0.045, 0.0), head=(0.0, -0.04, 0.0), **common)
+                         spine=(0.0, -0.05, 0.0), head=(0.01, -0.06, 0.01),
+                         **free_arm("left", 0.01, 0.04), **common)
             b = np.cumsum([0.0, dp, dd, dr, dt_])
             b[-1] = np.ceil(b[-1] * 4) / 4
             b = [round(float(x), 4) for x in b]
             keys = [(b[0], pose()), (b[1], k_top), (b[2], k_bot), (b[3], k_mid), (b[4], pose())]
             name = f"beat_{'strong' if vol else 'soft'}_{'fast' if tempo else 'slow'}"
-            out.append(Sample(name, (10.0 * cell_centre(v, 2), cell_centre(tempo, 2)), keys, b))
+            out.append(Sample(name, (vol, tempo), keys, b))
     return out
 
 
@@ -497,13 +570,15 @@ def show_size_samples() -> list[Sample]:
         y, z = 1.14, lerp(0.33, 0.30, size)
         curl = (0.1, 0.08, 0.1, 0.12, 0.15)
         raise_ = both((-max(half * 0.6, 0.07), y - 0.02, z - 0.02), (-1, -0.8, -0.3),
-                      (-0.05, 0.25, 1.0), (1.0, 0.0, 0.0), curl, spine=(0.02, 0, 0))
+                      (-0.05, 0.25, 1.0), (1.0, 0.0, 0.0), curl, spine=(0.02, 0, 0),
+                      head=(-0.04, 0.03, 0.05))
+        # the head nods into the stroke and tilts; the hold keeps that pose (LP030)
         stroke = both((-half, y, z), (-1, -0.8, -0.3 - 0.3 * size), (-0.1 * size, 0.2, 1.0),
-                      (1.0, 0.0, -0.15 * size), curl, spine=(0.04, 0, 0),
-                      head=(0.05, 0, 0))
+                      (1.0, 0.0, -0.15 * size), curl, spine=(0.05, 0, 0),
+                      head=(0.09, -0.02, -0.03))
         b = [0.0, 0.55, 0.95, 1.55, 2.25]
         keys = [(0.0, pose()), (b[1], raise_), (b[2], stroke), (b[3], stroke), (b[4], pose())]
-        out.append(Sample(name, (cell_centre(size, 3),), keys, b))
+        out.append(Sample(name, (size,), keys, b))
     return out
 
 
@@ -511,11 +586,12 @@ def point_samples() -> list[Sample]:
     curl = (0.55, 0.0, 0.95, 1.0, 1.0)
     k_raise = pose(hand_right=(-0.22, 1.12, 0.25), pole_right=(-1, -1, -0.2),
                    fdir_right=(-0.3, 0.2, 1.0), palm_right=(0.4, -1.0, 0.0),
-                   curl_right=(0.5, 0.1, 0.8, 0.85, 0.9), spine=(0.0, -0.04, 0.0))
+                   curl_right=(0.5, 0.1, 0.8, 0.85, 0.9), spine=(0.0, -0.04, 0.0),
+                   head=(-0.02, -0.08, 0.0), **free_arm("left", 0.01, 0.03))
     k_point = pose(hand_right=(-0.37, 1.32, 0.41), pole_right=(-1, -1.0, -0.1),
                    fdir_right=(-0.45, 0.1, 1.0), palm_right=(0.25, -1.0, 0.0),
                    curl_right=curl, sh_right=(0.05, 0.10), spine=(0.03, -0.10, 0.0),
-                   head=(0.0, -0.22, 0.0))
+                   head=(0.04, -0.22, 0.0), **free_arm("left", 0.02, 0.06))
     b = [0.0, 0.45, 1.35, 2.0]
     keys = [(0.0, pose()), (b[1], k_raise), (0.8, k_point), (b[2], k_point), (b[3], pose())]
     return [Sample("point_forward_right", (), keys, b)]
@@ -534,12 +610,14 @@ def fold_samples() -> list[Sample]:
                fdir_right=(1, 0.1, 0.3), palm_right=(0, -0.3, -1),
                curl_right=(0.3, 0.4, 0.45, 0.5, 0.55))
     sl, sr = shoulder_world("left"), shoulder_world("right")
-    curl = (0.25, 0.45, 0.5, 0.55, 0.6)
-    folded = pose(hand_left=(-0.04, 1.065, 0.235), pole_left=np.array([0.19, 1.06, 0.12]) - sl,
-                  fdir_left=(-1, 0.0, -0.4), palm_left=(0.0, -0.4, -1), curl_left=curl,
-                  hand_right=(0.04, 1.14, 0.15), pole_right=np.array([-0.19, 1.045, 0.10]) - sr,
-                  fdir_right=(1, 0.05, -0.05), palm_right=(0.0, -0.1, -1), curl_right=curl,
-                  spine=(-0.02, 0, 0), head=(-0.03, 0, 0))
+    # at the lower chest, not the navel; the fingers curl around the other arm (gripping,
+    # not splayed) and stay outside it: author.hand_contact checks every frame
+    grip = (0.3, 0.7, 0.8, 0.85, 0.9)
+    folded = pose(hand_left=(-0.04, 1.10, 0.26), pole_left=np.array([0.19, 1.06, 0.12]) - sl,
+                  fdir_left=(-1, 0.0, -0.4), palm_left=(0.0, -0.4, -1), curl_left=grip,
+                  hand_right=(0.02, 1.17, 0.20), pole_right=np.array([-0.19, 1.045, 0.10]) - sr,
+                  fdir_right=(1, 0.15, -0.7), palm_right=(0.0, -0.1, -1), curl_right=grip,
+                  spine=(-0.03, 0.02, 0), head=(-0.06, 0.05, -0.04))
     b = [0.0, 0.5, 1.1, 2.6, 3.2, 3.75]
     keys = [(0.0, pose()), (b[1], prep), (0.8, mid), (b[2], folded), (b[3], folded),
             (2.9, mid), (b[4], prep), (b[5], pose())]
@@ -548,9 +626,11 @@ def fold_samples() -> list[Sample]:
 
 def shrug_samples() -> list[Sample]:
     curl = (0.1, 0.1, 0.12, 0.15, 0.18)
-    half = both((-0.27, 1.00, 0.20), (-0.3, -1, -0.4), (-0.6, -0.2, 1.0), (-0.3, 0.6, 0.3),
-                curl)
-    up = both((-0.34, 1.02, 0.22), (-0.3, -1, -0.4), (-0.7, 0.0, 1.0), (-0.2, 1.0, 0.0),
+    # elbows near the body and palms turned up and a little inward: about 80 degrees of
+    # supination from the relaxed hand (a human forearm stops near 90)
+    half = both((-0.27, 1.00, 0.20), (-0.2, -1, 0.1), (-0.6, -0.2, 1.0), (0.5, 0.6, 0.3),
+                curl, head=(0.03, 0.0, 0.05))
+    up = both((-0.34, 1.02, 0.22), (-0.2, -1, 0.15), (-0.7, 0.0, 1.0), (0.3, 1.0, 0.15),
               curl, sh_right=(0.22, 0.03), sh_left=(0.22, 0.03), head=(-0.05, 0.0, 0.15),
               spine=(-0.03, 0, 0))
     b = [0.0, 0.35, 1.15, 2.0]
@@ -558,20 +638,45 @@ def shrug_samples() -> list[Sample]:
     return [Sample("shrug", (), keys, b)]
 
 
+# The idle is these two loops added together. Each is a sum of harmonics of its period
+# with their own phases (C1 at the seam, but no cycle a plain sine): breathing that
+# inhales faster than it exhales; a slow weight shift (the hips roll over one leg, the
+# trunk and head balance it) with the head turning a little; the two arms swing each
+# with its own amplitude and phase, so the hands never move as mirror images.
+BREATHE_PERIOD, SWAY_PERIOD = 4.0, 9.0
+
+
+def harmonics(t: np.ndarray, period: float, terms: tuple[tuple[int, float, float], ...]):
+    """sum of amplitude * sin(k * 2 pi t / period + phase) over (k, amplitude, phase)."""
+    ph = 2 * np.pi * t / period
+    return sum(amp * np.sin(k * ph + phase) for k, amp, phase in terms)
+
+
 def breathe_fn(t: np.ndarray) -> dict[str, np.ndarray]:
-    ph = 2 * np.pi * t / 4.0
-    a = np.sin(ph)
+    a = harmonics(t, BREATHE_PERIOD, ((1, 1.0, 0.0), (2, 0.28, -1.3), (3, 0.08, 0.5)))
+    b = harmonics(t, BREATHE_PERIOD, ((1, 1.0, 0.35), (2, 0.25, -0.9)))
     return {"spine": -0.006 * a * X, "chest": -0.014 * a * X, "upperChest": -0.018 * a * X,
-            "leftShoulder": 0.012 * a * Z, "rightShoulder": -0.012 * a * Z,
+            "leftShoulder": 0.013 * a * Z, "rightShoulder": -0.009 * b * Z,
             "neck": 0.02 * a * X}
 
 
 def sway_fn(t: np.ndarray) -> dict[str, np.ndarray]:
-    ph = 2 * np.pi * t / 7.0
-    roll, pitch = 0.016 * np.sin(ph), 0.006 * np.sin(2 * ph)
+    def h(*terms: tuple[int, float, float]) -> np.ndarray:
+        return harmonics(t, SWAY_PERIOD, terms)
+    roll = 0.022 * h((1, 1.0, 0.0), (2, 0.35, 0.9), (3, 0.12, -0.4))
+    pitch = 0.006 * h((2, 1.0, 0.3), (3, 0.4, 1.7))
+    yaw = 0.05 * h((1, 0.6, 2.0), (2, 0.5, -0.7), (3, 0.3, 0.4))
+    nod = 0.03 * h((2, 0.7, 1.1), (3, 0.5, -1.9))
+    # lower arms bend about their hinge (local -s Y), upper arms swing forward and out
+    left_arm = h((1, 1.0, 0.8), (2, 0.5, -0.3), (3, 0.3, 2.2))
+    right_arm = h((1, 0.7, 2.9), (2, 0.6, 1.4), (3, 0.4, -1.0))
     return {"hips": roll * Z + pitch * X, "leftUpperLeg": -roll * Z - pitch * X,
             "rightUpperLeg": -roll * Z - pitch * X, "spine": -0.6 * roll * Z,
-            "chest": -0.3 * roll * Z, "neck": -0.1 * roll * Z}
+            "chest": -0.3 * roll * Z, "neck": -0.1 * roll * Z + 0.4 * yaw * Y + 0.4 * nod * X,
+            "head": 0.6 * yaw * Y + 0.6 * nod * X,
+            "leftUpperArm": 0.012 * left_arm * Y + 0.008 * left_arm * Z,
+            "rightUpperArm": -0.010 * right_arm * Y - 0.006 * right_arm * Z,
+            "leftLowerArm": -0.035 * left_arm * Y, "rightLowerArm": 0.03 * right_arm * Y}
 
 
 GESTURE_JOINTS = UPPER_BODY
@@ -600,10 +705,10 @@ def motions() -> list[Motion]:
                                     ("release", False, False)], [], shrug_samples(),
                GESTURE_JOINTS),
         Motion("breathe", "secondary", [("cycle", False, False)], [],
-               [Sample("breathe", (), [], [0.0, 4.0], breathe_fn, 4.0)],
+               [Sample("breathe", (), [], [0.0, BREATHE_PERIOD], breathe_fn, BREATHE_PERIOD)],
                sorted(breathe_fn(np.zeros(1)), key=INDEX.get), loop=True),
         Motion("sway", "secondary", [("cycle", False, False)], [],
-               [Sample("sway", (), [], [0.0, 7.0], sway_fn, 7.0)],
+               [Sample("sway", (), [], [0.0, SWAY_PERIOD], sway_fn, SWAY_PERIOD)],
                sorted(sway_fn(np.zeros(1)), key=INDEX.get), loop=True),
     ]
 
@@ -645,6 +750,14 @@ def params_at(keys, t: float) -> dict[str, np.ndarray]:
         if k.split("_")[0] in DIRECTIONS:
             v = unit(v)
         p[k] = v
+    for side, _ in SIDES:
+        # the hand turns as one rigid frame (the shortest rotation between the keys):
+        # finger direction and palm normal eased apart let the palm pass nearly opposite
+        # the fingers and snap the forearm's twist
+        fa = frame(a[f"fdir_{side}"], a[f"palm_{side}"])
+        fb = frame(b[f"fdir_{side}"], b[f"palm_{side}"])
+        f = fa @ rotvec(rotation_vector(fa.T @ fb) * w)
+        p[f"fdir_{side}"], p[f"palm_{side}"] = f[:, 0], f[:, 1]
     return p
 
 
@@ -655,6 +768,7 @@ class Clip:
     rot: dict[str, np.ndarray]  # joint -> (F, 4) xyzw
     worst_penetration: float = -1.0
     min_forearm_gap: float = 1.0
+    worst_contact: float = -1.0
 
 
 def continuous(qs: np.ndarray) -> np.ndarray:
@@ -680,14 +794,16 @@ def sample_clip(m: Motion, s: Sample) -> Clip:
     assert float(np.float32(end)) == end == s.boundaries[-1], (s.name, end)
     times = key_times([k[0] for k in s.keys] + list(s.boundaries), end)
     rot = {j: [] for j in m.joints}
-    worst, gap = -1.0, 1.0
+    worst, gap, contact = -1.0, 1.0, -1.0
     for t in times:
         R, W, P = solve(params_at(s.keys, float(t)))
         worst = max(worst, penetration(W, P))
         gap = min(gap, forearm_gap(P))
+        contact = max(contact, hand_contact(W, P))
         for j in m.joints:
             rot[j].append(q_from_m(R[j]))
-    return Clip(s.name, times, {j: continuous(np.array(v)) for j, v in rot.items()}, worst, gap)
+    return Clip(s.name, times, {j: continuous(np.array(v)) for j, v in rot.items()}, worst, gap,
+                contact)
 
 
 # --------------------------------------------------------------------------------------
@@ -987,7 +1103,7 @@ joints and loop C1 (first key equals last key).
 
 Motions: `hello` (adverb `energy`), `beat` (`volume`, `tempo`), `show_size` (`size`),
 `point`, `fold_arms` (vital wind/folded/unwind, the fold is a hold), `shrug`, and the
-secondary loops `breathe` (4 s) and `sway` (7 s).
+secondary loops `breathe` (4 s) and `sway` (9 s, a weight shift, head and arms).
 
 Pictures of every gesture at its stroke: `.venv/bin/python
 samples/characters/girl/render_gestures.py` (headless Blender 3.4) writes
@@ -1013,6 +1129,9 @@ def build(out_dir: Path | str = DEFAULT_OUT, check: bool = True) -> dict[str, ob
                 if c.worst_penetration > 0:
                     raise AssertionError(f"{s.name}: a hand or forearm enters the body "
                                          f"({c.worst_penetration:.3f})")
+                if c.worst_contact > 0:
+                    raise AssertionError(f"{s.name}: a finger or hand enters the other arm "
+                                         f"({c.worst_contact:.3f} m)")
                 if c.min_forearm_gap < 0.064:
                     raise AssertionError(f"{s.name}: the forearms pass through each other "
                                          f"(gap {c.min_forearm_gap:.3f} m)")

@@ -7,10 +7,10 @@
     <Phase name="stroke" vital="true" hold="true"/>
     <Phase name="hold" vital="true" hold="true"/>
     <Phase name="return"/>
-    <Sample name="small" footage="footage/wave_small.bvh" position="0.25"> <!-- E: LP030 -->
+    <Sample name="small" footage="footage/wave_small.bvh" position="0"> <!-- E: LP030 -->
       <Boundary time="0"/><Boundary time="0.5"/><Boundary time="0.8"/><Boundary time="1.2"/><Boundary time="2.0"/>
     </Sample>
-    <Sample name="big" footage="footage/wave_big.bvh" position="0.75"> <!-- E: LP030 -->
+    <Sample name="big" footage="footage/wave_big.bvh" position="1"> <!-- E: LP030 -->
       <Boundary time="0"/><Boundary time="0.5"/><Boundary time="0.8"/><Boundary time="1.2"/><Boundary time="2.0"/>
     </Sample>
   </Motion>

@@ -7,10 +7,10 @@
     <Phase name="stroke" vital="true"/>
     <Phase name="hold" vital="true" hold="true"/>
     <Phase name="return"/>
-    <Sample name="small" footage="footage/wave_small.bvh" position="0.25"> <!-- E: LP033 -->
+    <Sample name="small" footage="footage/wave_small.bvh" position="0"> <!-- E: LP033 -->
       <Boundary time="0.6"/><Boundary time="0.7"/><Boundary time="0.8"/><Boundary time="1.2"/><Boundary time="1.3"/>
     </Sample>
-    <Sample name="big" footage="footage/wave_big.bvh" position="0.75"> <!-- E: LP033 -->
+    <Sample name="big" footage="footage/wave_big.bvh" position="1"> <!-- E: LP033 -->
       <Boundary time="0.6"/><Boundary time="0.7"/><Boundary time="0.8"/><Boundary time="1.2"/><Boundary time="1.3"/>
     </Sample>
   </Motion>
