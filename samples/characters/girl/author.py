@@ -674,9 +674,9 @@ def sway_fn(t: np.ndarray) -> dict[str, np.ndarray]:
             "rightUpperLeg": -roll * Z - pitch * X, "spine": -0.6 * roll * Z,
             "chest": -0.3 * roll * Z, "neck": -0.1 * roll * Z + 0.4 * yaw * Y + 0.4 * nod * X,
             "head": 0.6 * yaw * Y + 0.6 * nod * X,
-            "leftUpperArm": 0.012 * left_arm * Y + 0.008 * left_arm * Z,
-            "rightUpperArm": -0.010 * right_arm * Y - 0.006 * right_arm * Z,
-            "leftLowerArm": -0.035 * left_arm * Y, "rightLowerArm": 0.03 * right_arm * Y}
+            "leftUpperArm": 0.008 * left_arm * Y + 0.005 * left_arm * Z,
+            "rightUpperArm": -0.007 * right_arm * Y - 0.004 * right_arm * Z,
+            "leftLowerArm": -0.018 * left_arm * Y, "rightLowerArm": 0.015 * right_arm * Y}
 
 
 GESTURE_JOINTS = UPPER_BODY
