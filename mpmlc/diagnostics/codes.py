@@ -170,6 +170,9 @@ VITAL_DELAY: Final = _code("T306", "vital-delay", NOTE, "an interruption delayed
 SYNC_POINT_CUT: Final = _code(
     "T308", "sync-point-cut", NOTE,
     "an action synced to a word that an interruption cut from its speech, skipped")
+INSTANT_RESTYLE: Final = _code(
+    "T309", "instant-restyle", WARNING,
+    "a zero-second setStateParameter that restyles a playing gesture: its pose jumps")
 # --- LPxxx: motion libraries (spec/library.md) ---------------------------------------------
 LIBRARY_SCHEMA: Final = _code(
     "LP001", "library-schema", ERROR,

@@ -413,6 +413,17 @@ class Body:
         if mine:
             self.request(None, t)
 
+    def drives(self, parameter: str, t: float) -> bool:
+        """Whether `parameter` styles the motion under way at `t` (a gesture that has not
+        reached its stop, or a transition into one): a step of it would move the body."""
+        cur = self.current
+        if isinstance(cur, _Gesture):
+            return (parameter in cur.request.adverbs.parameters
+                    and cur.clock.crossings.get(cur.stop, math.inf) > t)
+        return (isinstance(cur, _Transition) and cur.target is not None
+                and parameter in cur.target.adverbs.parameters
+                and t < cur.start + cur.plan.duration)
+
     def state_changed(self, parameter: str, t: float) -> None:
         """A ramp of `parameter` starts at `t`."""
         cur = self.current

@@ -3,7 +3,9 @@
 - `gesture` hands a request to the entity's body and ends with its essential part (or
   when interrupted); `speak` lasts its words (speech.py) or `seconds`, one voice per
   entity; `write` takes no time (a caption with start == end); `wait(seconds)`;
-  `setStateParameter(name, value, seconds=0)` ramps the state and lasts `seconds`;
+  `setStateParameter(name, value, seconds=0)` ramps the state and lasts `seconds` (a
+  step without `seconds` of a parameter styling the playing gesture ramps over
+  STEP_SMOOTHING instead, still taking no time; an explicit 0 warns, T309);
   `signal(p)` fires the perception and takes no time; an unknown verb (S211, reported by
   the front end) is skipped and takes no time.
 
@@ -18,6 +20,7 @@ from typing import TYPE_CHECKING, Any, assert_never
 import numpy as np
 
 from mpmlc.diagnostics import codes
+from mpmlc.front.model import Argument
 from mpmlc.front.nodes import (
     Gesture,
     SetStateParameter,
@@ -106,6 +109,11 @@ def start_action(s: Scheduler, a: ActionRun, t: float) -> None:
             assert_never(node)
 
 
+# a setStateParameter without seconds that restyles a playing gesture ramps over this
+# much (docs/language.md): a step would jump the pose in one frame
+STEP_SMOOTHING = 0.25
+
+
 def _end_after(s: Scheduler, a: ActionRun, t: float, seconds: float) -> None:
     """End `a` now when it takes no time, else at its predicted end."""
     if seconds <= 0:
@@ -141,14 +149,33 @@ def _ramp(s: Scheduler, a: ActionRun, node: SetStateParameter, t: float) -> None
     if store is None or store.entity.state_parameter(name) is None:
         finish(s, a, t)
         return
-    seconds = node.seconds
-    v0, v1 = store.ramp(name, t, node.value, seconds)
+    seconds = ramp = node.seconds
+    if seconds <= 0 and who in s.bodies and s.bodies[who].drives(name, t):
+        given = _seconds_argument(a)
+        if given is None:  # the default step would snap a playing gesture's pose
+            ramp = STEP_SMOOTHING
+        else:
+            s.sink.warning(
+                codes.INSTANT_RESTYLE, f"an instant step of '{name}' restyles a playing "
+                "gesture in one frame: the pose jumps", given.span,
+                hint=f"leave seconds out for a {STEP_SMOOTHING:g} s smoothing, or give the "
+                "change a duration")
+    v0, v1 = store.ramp(name, t, node.value, ramp)
     s.trace(t, who, "ramp", a.run.task.name, a.label, parameter=name, value_from=v0,
-            value_to=v1, seconds=seconds)
+            value_to=v1, seconds=ramp)
     if who in s.bodies:
         s.bodies[who].state_changed(name, t)
-    a.predicted_end = t + seconds
+    a.predicted_end = t + seconds  # the action takes what it asked, not the smoothing
     _end_after(s, a, t, seconds)
+
+
+def _seconds_argument(a: ActionRun) -> Argument | None:
+    """The `seconds` argument as written (keyword or third positional), or None."""
+    call = a.action.call
+    if call is None:
+        return None
+    positional = call.positional()
+    return call.keywords().get("seconds") or (positional[2] if len(positional) > 2 else None)
 
 
 def skip_cut(s: Scheduler, a: ActionRun, t: float) -> None:
