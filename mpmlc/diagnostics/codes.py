@@ -226,6 +226,17 @@ BAD_VALUES: Final = _code(
     "NaN or infinite values, or rotation keys that are not unit quaternions")
 SIGN_FLIP: Final = _code(
     "LP050", "sign-flip", WARNING, "a quaternion track that flips sign between neighbouring keys")
+TOO_FAST: Final = _code(
+    "LP060", "too-fast", WARNING, "a joint turning faster than a human's (per joint group)")
+TWIST_RANGE: Final = _code(
+    "LP061", "twist-range", WARNING, "a forearm twisted beyond pronation and supination")
+OFF_HINGE: Final = _code(
+    "LP062", "off-hinge", WARNING, "an elbow or knee bending out of its hinge plane")
+STILL_BODY: Final = _code(
+    "LP063", "still-body", WARNING, "a gesture that moves nothing but the arms")
+HAND_INSIDE: Final = _code(
+    "LP064", "hand-inside", WARNING,
+    "a hand or finger inside another body part at a still moment")
 # --- G5xx: output --------------------------------------------------------------------------
 OUTPUT_UNWRITABLE: Final = _code(
     "G500", "output-unwritable", ERROR, "the output file cannot be written")

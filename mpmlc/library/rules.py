@@ -7,6 +7,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from mpmlc.diagnostics import Sink, codes
+from mpmlc.library.rules_contact import check_hand_inside
+from mpmlc.library.rules_human import check_hinges, check_speed, check_still_body, check_twist
 from mpmlc.library.rules_motion import (
     check_hold_still,
     check_joint_sets,
@@ -39,6 +41,11 @@ RULES: tuple[tuple[tuple[str, ...], Rule], ...] = (
     ((codes.NOT_FROM_REST,), check_rest_ends),
     ((codes.LOOP_SEAM,), check_loop_seam),
     ((codes.SIGN_FLIP,), check_sign_flips),
+    ((codes.TOO_FAST,), check_speed),
+    ((codes.TWIST_RANGE,), check_twist),
+    ((codes.OFF_HINGE,), check_hinges),
+    ((codes.STILL_BODY,), check_still_body),
+    ((codes.HAND_INSIDE,), check_hand_inside),
 )
 
 

@@ -157,12 +157,14 @@ def check_expression_holes(lib: LoadedLibrary, sink: Sink) -> None:
             adverb = motion.adverbs[d]
             reach = (p[:, d].min() if end == 0.0 else p[:, d].max()) * (hi[d] - lo[d]) + lo[d]
             side = "min" if end == 0.0 else "max"
-            sink.warning("LP022", f"motion '{motion.name}': no sample at the {side} of adverb "
+            sink.warning(codes.EXPRESSION_HOLE, f"motion '{motion.name}': no sample at the "
+                         f"{side} of adverb "
                          f"'{adverb.name}' ({fmt_value(adverb.min if end == 0.0 else adverb.max)}"
                          f"); the samples reach {fmt_value(float(reach))}, and a blend cannot "
                          f"extrapolate: {adverb.name} beyond that pulls back toward the "
                          "other samples", motion.span,
-                         hint=f"add a sample at {adverb.name}={fmt_value(adverb.min if end == 0.0 else adverb.max)}")
+                         hint=f"add a sample at {adverb.name}="
+                         f"{fmt_value(adverb.min if end == 0.0 else adverb.max)}")
             continue
         points = _box_points(dims)
         nearest = np.sqrt(((points[:, None, :] - p[None, :, :]) ** 2).sum(-1)).min(axis=1)

@@ -49,15 +49,47 @@ def ramp(t: np.ndarray, a: float, b: float) -> np.ndarray:
     return smoother((t - a) / (b - a))
 
 
-def wave(amp: float) -> Pose:
-    """Raise the right arm (0-0.5), bend the forearm (0.5-0.8), hold (0.8-1.2), return."""
+def wave(amp: float, head: bool = True, twist: float = 0.0, fast: bool = False,
+         swerve: bool = False) -> Pose:
+    """Raise the right arm (0-0.5), bend the forearm (0.5-0.8), hold (0.8-1.2), return;
+    the head nods with the raise and the bend. `twist` turns the wrist about the forearm's axis by
+    that many times 40 degrees with the raise; `fast` bends it in 0.05 s; `swerve` swings it out of
+    its hinge plane on the way back."""
     def pose(t: np.ndarray) -> dict[str, np.ndarray]:
         up = ramp(t, 0.0, 0.5) * (1 - ramp(t, 1.2, 2.0))
         bend = ramp(t, 0.5, 0.8) * (1 - ramp(t, 1.2, 2.0))
         zeros = np.zeros_like(t)
-        return {"RightArm": np.stack([-70 * amp * up, zeros, 20 * up], -1),
-                "RightForeArm": np.stack([zeros, zeros, 40 * amp * bend], -1)}
+        out = {"RightArm": np.stack([-70 * amp * up, zeros, 20 * up], -1),
+               "RightForeArm": np.stack([zeros, zeros, 40 * amp * bend], -1)}
+        if twist:  # the wrist turns about the forearm's axis with the raise (LP061)
+            out["RightHand"] = np.stack([zeros, 40 * twist * up, zeros], -1)
+        if fast:  # the forearm bends in 0.05 s (LP060)
+            out["RightForeArm"][:, 2] = 40 * amp * ramp(t, 0.5, 0.55) * (1 - ramp(t, 1.2, 2.0))
+        if swerve:  # the forearm swings sideways on its way back (LP062)
+            out["RightForeArm"][:, 0] = 25 * ramp(t, 1.2, 1.6) * (1 - ramp(t, 1.6, 2.0))
+        if head:  # the head nods with the raise and the bend (a body, not a mannequin)
+            out["Head"] = np.stack([zeros, 8 * up + 6 * bend, zeros], -1)
+        return out
     return pose
+
+
+def reach(t: np.ndarray) -> dict[str, np.ndarray]:
+    """The right hand reaches into the chest (0-0.8), stays (0.8-1.2), returns (LP064)."""
+    into = ramp(t, 0.0, 0.8) * (1 - ramp(t, 1.2, 2.0))
+    zeros = np.zeros_like(t)
+    return {"RightArm": np.stack([zeros, zeros, -110 * into], -1),
+            "RightForeArm": np.stack([zeros, zeros, -150 * into], -1),
+            "Head": np.stack([zeros, 14 * into, zeros], -1)}
+
+
+def box(centre: tuple[float, float, float], half: tuple[float, float, float]
+        ) -> tuple[np.ndarray, np.ndarray]:
+    """A closed box: 8 corners (8, 3) and 12 triangles (12, 3), wound outward."""
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)],
+                       np.float32) * np.array(half, np.float32) + np.array(centre, np.float32)
+    quads = ((0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3))
+    tris = [(a, b, c) for a, b, c, d in quads] + [(a, c, d) for a, b, c, d in quads]
+    return corners, np.array(tris, np.uint16)
 
 
 def nod(t: np.ndarray) -> dict[str, np.ndarray]:
@@ -153,7 +185,7 @@ def _rot(pose: Pose, t: np.ndarray, name: str) -> np.ndarray:
 
 def glb_bytes(pose: Pose | None, duration: float, skin: bool = True,
               flip: str | None = None, modes: dict[str, str] | None = None,
-              name: str = "wave") -> bytes:
+              name: str = "wave", body: bool = False) -> bytes:
     """A GLB with the JOINTS as nodes (metres), optionally a skin with a small mesh, and
     one animation of `pose`. `modes` picks a sampler per joint (LINEAR, STEP,
     CUBICSPLINE); `flip` negates the second half of that joint's keys (a sign flip)."""
@@ -176,10 +208,19 @@ def glb_bytes(pose: Pose | None, duration: float, skin: bool = True,
         for j, (_, parent, offset, _) in enumerate(JOINTS):
             world[j] = (world[parent] if parent >= 0 else 0) + np.array(offset) / 100
             ibm[j, 12:15] = -world[j]
+        indices = np.array([0, 1, 2], np.uint16)
+        if body:  # a chest box and a box of a right hand: closed convex pieces (LP064)
+            chest, chest_tri = box((0.0, 0.33, 0.0), (0.12, 0.12, 0.08))
+            palm, palm_tri = box((-0.73, 0.43, 0.0), (0.05, 0.02, 0.04))
+            positions = np.concatenate([chest, palm])
+            joints = np.zeros((16, 4), np.uint16)
+            joints[:8, 0], joints[8:, 0] = 2, 10  # Chest, RightHand
+            weights = np.tile(np.array([1, 0, 0, 0], np.float32), (16, 1))
+            indices = np.concatenate([chest_tri, palm_tri + 8]).reshape(-1)
         prim = {"attributes": {"POSITION": b.add(positions, "VEC3", minmax=True),
                                "JOINTS_0": b.add(joints, "VEC4", 5123),
                                "WEIGHTS_0": b.add(weights, "VEC4")},
-                "indices": b.add(np.array([0, 1, 2], np.uint16), "SCALAR", 5123)}
+                "indices": b.add(indices, "SCALAR", 5123)}
         doc["meshes"] = [{"primitives": [prim]}]
         doc["skins"] = [{"joints": list(range(len(JOINTS))), "skeleton": 0,
                          "inverseBindMatrices": b.add(ibm, "MAT4")}]
@@ -230,6 +271,12 @@ def files() -> dict[str, bytes]:
         "wave_tail.bvh": bvh_text(wave(1.0), 2.0, joints=tail).encode(),
         "wave_nan.bvh": bvh_text(wave(1.0), 2.0, nan_at=30).encode(),
         "nod.bvh": bvh_text(nod, 1.5).encode(),
+        "wave_fast.bvh": bvh_text(wave(1.0, fast=True), 2.0).encode(),
+        "wave_twist.bvh": bvh_text(wave(1.0, twist=3.0), 2.0).encode(),
+        "wave_swerve.bvh": bvh_text(wave(1.0, swerve=True), 2.0).encode(),
+        "wave_stiff.bvh": bvh_text(wave(1.0, head=False), 2.0).encode(),
+        "skel_body.glb": glb_bytes(None, 0.0, body=True),
+        "reach.glb": glb_bytes(reach, 2.0, skin=False, name="reach"),
         "breathe.bvh": bvh_text(breathe, 2.0).encode(),
         "skel.glb": glb_bytes(None, 0.0),
         "wave.glb": glb_bytes(wave(0.8), 2.0, skin=False,

@@ -161,7 +161,7 @@ def test_a_library_of_real_motion_capture_lints_and_loads(tmp_path: Path) -> Non
     (tmp_path / bvh).mkdir()
     for name in ("Fluid_gesture.bvh", "fast_gesture.bvh", "strong_gesture.bvh"):
         shutil.copyfile(REAL / "bvh" / name, tmp_path / bvh / name)
-    gesture = lambda name, f, pos, b: (  # noqa: E731
+    gesture = lambda name, f, pos, b: (
         f'    <Sample name="{name}" footage="{bvh}/{f}" position="{pos}">'
         + "".join(f'<Boundary time="{t}"/>' for t in b) + "</Sample>\n")
     text = (f'<MotionLibrary version="1.0" skeleton="{bvh}/fast_gesture.bvh">\n'
@@ -178,7 +178,12 @@ def test_a_library_of_real_motion_capture_lints_and_loads(tmp_path: Path) -> Non
     lint_library(lib, sink)
     assert not sink.errors, [d.message for d in sink.errors]
     codes = {d.code for d in sink.diagnostics}
-    assert codes <= {"LP002", "LP006", "LP033"}  # frame-count quirk, mid-pose starts, the map note
+    # the frame-count quirk; mocap starts mid-pose; the map note; the human-motion warnings
+    # on what the capture really does: strong_gesture's elbow spikes to 33.9 rad/s (LP060),
+    # and the Greta elbows carry some forearm roll, so they leave a pure hinge plane (LP062)
+    assert codes <= {"LP002", "LP006", "LP033", "LP060", "LP062"}
+    fast = [d.message for d in sink.diagnostics if d.code == "LP060"]
+    assert fast and all("sample 'strong'" in m and "'RightElbow'" in m for m in fast)
     library = load_library(lib, Sink())
     assert library is not None and len(library.skeleton.names) == 23
     talk = library.motions["talk"]

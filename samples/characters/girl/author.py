@@ -534,16 +534,19 @@ def beat_samples() -> list[Sample]:
             mid = np.array([-0.205, 1.11 + amp * 0.15, 0.31])
             common = dict(pole_right=(-1.0, -0.9, -0.2), palm_right=(0.55, -0.75, 0.1),
                           curl_right=(0.35, 0.35, 0.45, 0.55, 0.6), sh_right=(0.03, 0.05))
-            # the head nods with the stroke and the trunk leans into it; the free arm
+            # the head nods with the stroke and the trunk leans into it (less when the
+            # stroke is quicker: the head stays under 2 rad/s, LP060); the free arm
             # follows a little
             k_top = pose(hand_right=top, fdir_right=(0.05, 0.15, 1.0),
-                         spine=(-0.01 - 0.01 * v, -0.05, 0.0), head=(-0.03, -0.07, 0.02),
+                         spine=((-0.01 - 0.01 * v) * sc, -0.05, 0.0),
+                         head=(-0.03 * sc, -0.07, 0.02),
                          **free_arm("left", 0.015, 0.04), **common)
             k_bot = pose(hand_right=bottom, fdir_right=(0.05, -0.35 - 0.2 * v, 1.0),
-                         spine=(0.02 + 0.04 * v, -0.06, 0.0), head=(0.04 + 0.03 * v, -0.05, 0.0),
+                         spine=((0.02 + 0.04 * v) * sc, -0.06, 0.0),
+                         head=((0.04 + 0.03 * v) * sc, -0.05, 0.0),
                          **free_arm("left", 0.01, 0.05), **common)
             k_mid = pose(hand_right=mid, fdir_right=(0.05, 0.0, 1.0),
-                         spine=(0.0, -0.05, 0.0), head=(0.01, -0.06, 0.01),
+                         spine=(0.0, -0.05, 0.0), head=(0.01 * sc, -0.06, 0.01),
                          **free_arm("left", 0.01, 0.04), **common)
             b = np.cumsum([0.0, dp, dd, dr, dt_])
             b[-1] = np.ceil(b[-1] * 4) / 4
