@@ -15,7 +15,7 @@ import re
 import numpy as np
 
 from mpmlc.diagnostics import Sink, codes
-from mpmlc.library.rules_human import _descendants, _gesture_tracks, world
+from mpmlc.library.rules_human import _descendants, gesture_samples, world
 from mpmlc.library.types import LoadedLibrary, Skeleton
 from mpmlc.motion import quat, sampling
 
@@ -93,18 +93,24 @@ def check_hand_inside(lib: LoadedLibrary, sink: Sink) -> None:
     hands = [j for j, n in enumerate(names) if _HAND.search(n) and not _FINGER.search(n)]
     rest_r, rest_p = world(skeleton, skeleton.rest_rotations[None])
     holds = {m.name: [p.hold for p in m.phases] for m in lib.decl.motions}
-    for motion, name, span, track, _, b in _gesture_tracks(lib):
-        times = np.array(_still_times(b, holds[motion]))
-        local = sampling.sample_rotations(track.times, track.rotations, times)
-        root = sampling.sample_translations(track.times, track.translations, times)
-        rot, pos = world(skeleton, local, root)
-        hit = _first_hit(skeleton, hands, parts, verts, owner, rest_r[0], rest_p[0], rot, pos)
+    samples = gesture_samples(lib)
+    times = [np.array(_still_times(g.boundaries, holds[g.motion])) for g in samples]
+    if not samples:
+        return
+    local = np.concatenate([sampling.sample_rotations(g.track.times, g.track.rotations, t)
+                            for g, t in zip(samples, times)])
+    root = np.concatenate([sampling.sample_translations(g.track.times, g.track.translations, t)
+                           for g, t in zip(samples, times)])
+    rot, pos = world(skeleton, local, root)  # every still moment of every sample at once
+    cuts = np.cumsum([len(t) for t in times])[:-1]
+    for g, t, r, p in zip(samples, times, np.split(rot, cuts), np.split(pos, cuts)):
+        hit = _first_hit(skeleton, hands, parts, verts, owner, rest_r[0], rest_p[0], r, p)
         if hit is not None:
             k, part, joint = hit
-            sink.warning(codes.HAND_INSIDE, f"motion '{motion}', sample '{name}': at {times[k]:g} s "
-                       f"'{names[joint]}' is inside the body part '{names[part]}'", span,
-                       hint="move the hand out of the body at this pose (keep the fingers "
-                       "on the surface)")
+            sink.warning(codes.HAND_INSIDE, f"motion '{g.motion}', sample '{g.sample}': at {t[k]:g} s "
+                         f"'{names[joint]}' is inside the body part '{names[part]}'", g.span,
+                         hint="move the hand out of the body at this pose (keep the fingers "
+                         "on the surface)")
 
 
 def _first_hit(skeleton: Skeleton, hands: list[int], parts: list[Piece], verts: np.ndarray,
@@ -115,29 +121,29 @@ def _first_hit(skeleton: Skeleton, hands: list[int], parts: list[Piece], verts: 
     joints = np.array([p[0] for p in parts])
     centres = np.array([p[3] for p in parts])
     radii = np.array([p[4] for p in parts])
-    for hand in hands:
-        mine = _descendants(skeleton, hand)
-        other = ~np.isin(joints, [*mine, int(skeleton.parents[hand])])
-        for joint in sorted(mine):
-            v = verts[owner == joint]
-            if len(v) == 0:
-                continue
-            local = quat.rotate(quat.inverse(r0[joint]), v - p0[joint])  # (V, 3)
-            middle = local.mean(axis=0)
-            reach = float(np.linalg.norm(local - middle, axis=-1).max())
-            for k in range(len(rot)):
-                # the vertices' centre in every piece's bind space, at once
-                c = quat.rotate(rot[k, joint], middle) + pos[k, joint]
-                back = quat.rotate(r0[joints], quat.rotate(quat.inverse(rot[k, joints]),
-                                                           c - pos[k, joints])) + p0[joints]
-                near = other & (np.linalg.norm(back - centres, axis=-1) < radii + reach)
-                if not near.any():
+    bind = quat.to_matrix(r0)  # (J, 3, 3)
+    for k in range(len(rot)):
+        now = quat.to_matrix(rot[k])  # (J, 3, 3) world rotations at this time
+        # world -> bind space of joint j: x -> into[j] @ (x - pos[j]) + p0[j]
+        into = bind @ np.swapaxes(now, 1, 2)
+        for hand in hands:
+            mine = _descendants(skeleton, hand)
+            other = ~np.isin(joints, [*mine, int(skeleton.parents[hand])])
+            for joint in sorted(mine):
+                v = verts[owner == joint]
+                if len(v) == 0:
                     continue
-                x = quat.rotate(rot[k, joint], local) + pos[k, joint]  # world (V, 3)
+                # bind space of the vertex's joint -> world: x = out @ (v - p0) + pos
+                out = now[joint] @ bind[joint].T
+                x = (v - p0[joint]) @ out.T + pos[k, joint]  # (V, 3)
+                middle = x.mean(axis=0)
+                reach = float(np.linalg.norm(x - middle, axis=-1).max())
+                back = np.einsum("pij,pj->pi", into[joints], middle - pos[k, joints]) \
+                    + p0[joints]
+                near = other & (np.linalg.norm(back - centres, axis=-1) < radii + reach)
                 for i in np.flatnonzero(near):
                     part, normals, offsets = parts[i][:3]
-                    b = quat.rotate(r0[part], quat.rotate(quat.inverse(rot[k, part]),
-                                                          x - pos[k, part])) + p0[part]
+                    b = (x - pos[k, part]) @ into[part].T + p0[part]
                     if np.any(np.all(b @ normals.T < offsets - DEPTH, axis=-1)):
                         return k, part, joint
     return None

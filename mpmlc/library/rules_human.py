@@ -3,7 +3,9 @@
 Joints are grouped by name (VRM, Mixamo and CMU spellings, any case): forearm
 (`lowerArm`, `ForeArm`, `elbow`), wrist (`hand`, `wrist`, no finger word), neck, head,
 knee (`lowerLeg`, `shin`, `knee`, CMU's `LeftLeg`), fingers. Each gesture sample is
-sampled at SAMPLE_RATE from its first to its last boundary; speeds are frame to frame.
+read at its footage's keys from its first to its last boundary; speeds are key to key
+(exact for slerp, which turns at a constant speed between keys), a key interval under
+1/120 s taken as 1/120 s (a STEP key's jump shows for one frame at 120 fps).
 
 - LP060 a joint group's peak angular speed above the human limit (LIMITS: the 99.5th
   percentiles of the real conversational capture, rounded up; the head's in the world,
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,11 +34,11 @@ from mpmlc.library.types import LoadedLibrary, Skeleton
 from mpmlc.motion import quat, sampling
 from mpmlc.motion.blend import SampleTrack
 
-SAMPLE_RATE = 120.0  # Hz
 # rad/s: the 99.5th percentiles of the real conversational capture (Greta, CMU, MocapBank;
 # docs/library.md has the table), rounded up: forearm up to 11.6, wrist 18.6, neck 1.5,
 # head in the world 1.74; percentiles, because raw capture has spikes (strong_gesture's
 # elbow reaches 33.9, a CMU Euler flip)
+FRAME = 1.0 / 120.0  # seconds: the shortest time a change takes on screen
 LIMITS = {"forearm": 15.0, "wrist": 22.0, "neck": 2.5, "head": 2.0}
 TWIST_LIMIT = math.radians(95.0)  # supination stops near 90 degrees
 HINGE_LIMIT = math.radians(5.0)
@@ -89,6 +92,15 @@ def _order(skeleton: Skeleton) -> list[int]:
     return order
 
 
+def world_rotations(skeleton: Skeleton, local: np.ndarray) -> np.ndarray:
+    """World rotations (F, J, 4) of local rotations (F, J, 4)."""
+    rot = np.zeros_like(local)
+    for j in _order(skeleton):
+        p = int(skeleton.parents[j])
+        rot[:, j] = local[:, j] if p < 0 else quat.multiply(rot[:, p], local[:, j])
+    return rot
+
+
 def world(skeleton: Skeleton, local: np.ndarray, root: np.ndarray | None = None
           ) -> tuple[np.ndarray, np.ndarray]:
     """World rotations (F, J, 4) and positions (F, J, 3) of local rotations (F, J, 4)."""
@@ -105,30 +117,66 @@ def world(skeleton: Skeleton, local: np.ndarray, root: np.ndarray | None = None
     return rot, pos
 
 
-Gesture = tuple[str, str, Span, SampleTrack, np.ndarray, tuple[float, ...]]
+@dataclass(frozen=True)
+class Sampled:
+    """One gesture sample between its first and last boundary: the footage's key times
+    there (F,) (key to key, slerp turns at a constant speed, so speeds between keys are
+    exact), local and world rotations (F, J, 4) there, and their speeds."""
+
+    motion: str
+    sample: str
+    span: Span
+    track: SampleTrack
+    boundaries: tuple[float, ...]
+    times: np.ndarray
+    local: np.ndarray
+    world: np.ndarray
+    speed: np.ndarray  # (F - 1, J) rad/s of the local rotations, key to key
+    world_speed: np.ndarray  # (F - 1, J) rad/s of the world rotations
 
 
-def _gesture_tracks(lib: LoadedLibrary) -> list[Gesture]:
-    """(motion, sample, span, track, times at SAMPLE_RATE, boundaries) of every gesture
-    sample whose footage was read and whose boundaries are valid."""
-    out: list[Gesture] = []
+_CACHE: dict[int, tuple[LoadedLibrary, list[Sampled]]] = {}
+
+
+def gesture_samples(lib: LoadedLibrary) -> list[Sampled]:
+    """Every gesture sample whose footage was read and whose boundaries are valid,
+    sampled once per library (the rules of this module and rules_contact share it)."""
+    cached = _CACHE.get(id(lib))
+    if cached is not None and cached[0] is lib:
+        return cached[1]
+    skeleton = lib.skeleton
+    found = []
     for motion in lib.decl.motions:
-        if motion.kind != "gesture":
+        if motion.kind != "gesture" or skeleton is None:
             continue
         for sample, track, _ in lib.samples(motion):
             b = sample.boundaries
             if track is None or not _valid_boundaries(track, b, len(motion.phases)):
                 continue
             lo, hi = max(b[0], track.times[0]), min(b[-1], track.times[-1])
-            count = max(math.ceil((hi - lo) * SAMPLE_RATE), 1) + 1
-            out.append((motion.name, sample.name, sample.span, track,
-                        np.linspace(lo, hi, count), b))
+            keys = np.flatnonzero((track.times > lo) & (track.times < hi))
+            ends = np.array([lo, max(hi, lo + 1e-3)])
+            at_ends = sampling.sample_rotations(track.times, track.rotations, ends)
+            t = np.concatenate([ends[:1], track.times[keys], ends[1:]])
+            local = np.concatenate([at_ends[:1], track.rotations[keys], at_ends[1:]])
+            found.append((motion.name, sample, track, t, local))
+    out: list[Sampled] = []
+    if found and skeleton is not None:  # all samples at once: one FK, one speed pass
+        ends = np.cumsum([len(f[3]) for f in found])
+        local = np.concatenate([f[4] for f in found])
+        w = world_rotations(skeleton, local)
+        t = np.concatenate([f[3] for f in found])
+        # a STEP key (or keys closer than a frame) shows its jump over one frame at 120 fps
+        step = np.maximum(np.diff(t), FRAME)[:, None]
+        speed = quat.angle_between(local[1:], local[:-1]) / step
+        world_speed = quat.angle_between(w[1:], w[:-1]) / step
+        starts = np.concatenate([[0], ends[:-1]])
+        out = [Sampled(m, smp.name, smp.span, track, smp.boundaries, times, loc, w[a:e],
+                       speed[a:e - 1], world_speed[a:e - 1])
+               for (m, smp, track, times, loc), a, e in zip(found, starts, ends)]
+    _CACHE.clear()
+    _CACHE[id(lib)] = (lib, out)
     return out
-
-
-def _speed(q: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Angular speed (F - 1, J) of rotations (F, J, 4) at times (F,)."""
-    return quat.angle_between(q[1:], q[:-1]) / np.diff(t)[:, None]
 
 
 def check_speed(lib: LoadedLibrary, sink: Sink) -> None:
@@ -137,14 +185,11 @@ def check_speed(lib: LoadedLibrary, sink: Sink) -> None:
     if skeleton is None:
         return
     groups = {j: g for j, n in enumerate(skeleton.names) if (g := group(n)) in LIMITS}
-    for motion, name, span, track, t, _ in _gesture_tracks(lib):
-        local = sampling.sample_rotations(track.times, track.rotations, t)
-        speeds = _speed(local, t)
-        if any(g == "head" for g in groups.values()):
-            speeds = speeds.copy()
-            w = _speed(world(skeleton, local)[0], t)
-            heads = [j for j, g in groups.items() if g == "head"]
-            speeds[:, heads] = w[:, heads]
+    heads = [j for j, label in groups.items() if label == "head"]
+    for smp in gesture_samples(lib):
+        motion, name, span, t = smp.motion, smp.sample, smp.span, smp.times
+        speeds = smp.speed.copy()
+        speeds[:, heads] = smp.world_speed[:, heads]
         worst = max(groups, key=lambda j: speeds[:, j].max() / LIMITS[groups[j]], default=None)
         if worst is None:
             continue
@@ -208,10 +253,16 @@ def check_twist(lib: LoadedLibrary, sink: Sink) -> None:
         bone = _axis(skeleton, j) if group(n) == "forearm" else None
         if bone is not None and group(skeleton.names[bone[0]]) == "wrist":
             arms.append((j, bone[0], bone[1]))
-    for motion, name, span, track, t, _ in _gesture_tracks(lib):
-        local = sampling.sample_rotations(track.times, track.rotations, t)
-        for elbow, wrist, axis in arms:
-            twist = forearm_twist(skeleton, local, elbow, wrist, axis)
+    samples = gesture_samples(lib)
+    if not samples or not arms:
+        return
+    cuts = np.cumsum([len(g.times) for g in samples])[:-1]
+    local = np.concatenate([g.local for g in samples])
+    twists = [np.split(forearm_twist(skeleton, local, e, w, a), cuts) for e, w, a in arms]
+    for k, g in enumerate(samples):
+        motion, name, span, t = g.motion, g.sample, g.span, g.times
+        for (elbow, _, _), per_sample in zip(arms, twists):
+            twist = per_sample[k]
             if twist.max() > TWIST_LIMIT:
                 at = float(t[int(np.argmax(twist))])
                 sink.warning(codes.TWIST_RANGE, f"motion '{motion}', sample '{name}': the forearm "
@@ -229,8 +280,8 @@ def check_hinges(lib: LoadedLibrary, sink: Sink) -> None:
     skeleton = lib.skeleton
     if skeleton is None:
         return
-    samples = _gesture_tracks(lib)
-    locals_ = [sampling.sample_rotations(s[3].times, s[3].rotations, s[4]) for s in samples]
+    samples = gesture_samples(lib)
+    locals_ = [g.local for g in samples]
     for j, n in enumerate(skeleton.names):
         bone = _axis(skeleton, j) if group(n) in ("forearm", "knee") else None
         parent_bone = skeleton.rest_translations[j]
@@ -248,7 +299,8 @@ def check_hinges(lib: LoadedLibrary, sink: Sink) -> None:
             crosses *= np.sign(crosses @ crosses[0])[:, None]
             normal = crosses.mean(axis=0)
         normal = normal / np.linalg.norm(normal)
-        for (motion, name, span, _, t, _), d in zip(samples, dirs):
+        for g, d in zip(samples, dirs):
+            motion, name, span, t = g.motion, g.sample, g.span, g.times
             off = np.arcsin(np.clip(np.abs(d @ normal), 0.0, 1.0))
             if off.max() > HINGE_LIMIT:
                 at = float(t[int(np.argmax(off))])
@@ -271,9 +323,9 @@ def check_still_body(lib: LoadedLibrary, sink: Sink) -> None:
     body = [j for j in range(len(skeleton.names)) if j not in limbs]
     if not body:
         return
-    for motion, name, span, track, t, _ in _gesture_tracks(lib):
-        local = sampling.sample_rotations(track.times, track.rotations, t)
-        peak = float(_speed(world(skeleton, local)[0][:, body], t).max())
+    for g in gesture_samples(lib):
+        motion, name, span = g.motion, g.sample, g.span
+        peak = float(g.world_speed[:, body].max())
         if peak < STILL_SPEED:
             sink.warning(codes.STILL_BODY, f"motion '{motion}', sample '{name}': nothing but the arms "
                          f"moves (head and trunk peak at {peak:.2f} rad/s, a person's at "
