@@ -68,3 +68,10 @@ def test_bundled_library_is_lint_clean_even_strict() -> None:
     code, _out, err = run(str(bundled_resources() / "girl" / "library.xml"), "--strict")
     assert code == 0, err
     assert err == ""
+
+
+def test_the_human_motion_rules_are_warnings_that_strict_gates() -> None:
+    code, _, err = run(str(DATA / "lp063_still_body.xml"))
+    assert code == 0 and "warning[LP063]" in err
+    code, _, err = run(str(DATA / "lp063_still_body.xml"), "--strict")
+    assert code == 1
