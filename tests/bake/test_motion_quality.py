@@ -15,7 +15,11 @@ own forward kinematics, not with mpmlc's evaluator:
 - no vertex of a hand (palm or finger) inside the mesh of another body part;
 - the head's peak angular speed (world) in each gesture at least 0.4 rad/s;
 - the two hands' idle motions differ (not mirror images);
-- show_size: the hands' separation at the hold grows with size at 11 sizes in [0, 1].
+- show_size: the hands' separation at the hold grows with size at 11 sizes in [0, 1];
+- the other adverbs, at 11 values each, for the quantity docs/library.md says they name:
+  hello's energy the wave's sideways hand travel, beat's volume the downstroke's depth,
+  beat's tempo the speed (its essential part gets shorter); these from a library without
+  the idle layers, whose sway moves the hands by millimetres unrelated to the adverb.
 
 MPMLC_QUALITY_GIRL=<folder> checks another girl (library, footage and model), e.g. an
 old commit's, to see these checks fail on the defects the issue reports.
@@ -24,6 +28,7 @@ old commit's, to see these checks fail on the defects the issue reports.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -171,3 +176,44 @@ def test_no_hand_vertex_inside_another_body_part(bakes: dict[str, Bake]) -> None
                 hits.setdefault((name, part, joint), []).append(time)
     summary = {k: (len(t), round(min(t), 3)) for k, t in hits.items()}  # frames, first
     assert not summary, summary
+
+
+@pytest.fixture(scope="module")
+def adverbs(tmp_path_factory: pytest.TempPathFactory) -> Bake:
+    tmp = tmp_path_factory.mktemp("adverbs")
+    shutil.copytree(_girl(), tmp / "girl")
+    library = tmp / "girl" / "library.xml"
+    library.write_text(re.sub(r'  <Motion name="[^"]+" kind="secondary".*?</Motion>\n', "",
+                              library.read_text(encoding="utf-8"), flags=re.DOTALL),
+                       encoding="utf-8")
+    actions = [a for call in _ADVERB_CALLS for a in (f"yuki.{call}", "yuki.wait(1.1)")]
+    (tmp / "adverbs.mpml").write_text(_document(actions), encoding="utf-8")
+    return _bake(tmp, "adverbs", tmp / "adverbs.mpml")
+
+
+_ADVERB_CALLS = ([f'gesture("hello", energy={x})' for x in SIZES]
+                 + [f'gesture("beat", volume={10 * x:g}, tempo=0.5)' for x in SIZES]
+                 + [f'gesture("beat", volume=5, tempo={x})' for x in SIZES])
+
+
+def _phases(b: Bake, call: str) -> dict[str, float]:
+    return {e["phase"]: e["time"] for e in b.events
+            if e.get("action") == f"yuki.{call}" and e.get("event") == "phase"}
+
+
+def test_every_adverb_grows_what_it_names(adverbs: Bake) -> None:
+    b = adverbs
+    hand = b.j("rightHand")
+    travel, depth, essential = [], [], []
+    for x in SIZES:
+        ph = _phases(b, f'gesture("hello", energy={x})')
+        wave = (b.times >= ph["wave"]) & (b.times < ph["lower"])
+        travel.append(float(np.ptp(b.world_p[wave, hand, 0])))
+        ph = _phases(b, f'gesture("beat", volume={10 * x:g}, tempo=0.5)')
+        down = (b.times >= ph["downstroke"]) & (b.times < ph["rebound"])
+        depth.append(float(np.ptp(b.world_p[down, hand, 1])))
+        ph = _phases(b, f'gesture("beat", volume=5, tempo={x})')
+        essential.append(ph["return"] - ph["downstroke"])
+    assert np.all(np.diff(travel) > 0.0), np.round(travel, 3).tolist()
+    assert np.all(np.diff(depth) > 0.0), np.round(depth, 3).tolist()
+    assert np.all(np.diff(essential) < 0.0), np.round(essential, 3).tolist()
