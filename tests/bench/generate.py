@@ -128,11 +128,11 @@ def lint_library(folder: Path, motions: int = 20, samples_per_motion: int = 10) 
                   '    <Phase name="hold" vital="true" hold="true"/>',
                   '    <Phase name="return"/>']
         for k in range(samples_per_motion):
-            size = (k + 0.5) / samples_per_motion  # evenly spread: no LP022 hole
+            size = k / (samples_per_motion - 1)  # evenly spread, ends included: no LP022
             name = f"wave{m}_{k}.bvh"
             amp = 0.4 + 0.6 * size + 0.01 * m
             (folder / name).write_text(bvh_text(wave(amp), 2.0), encoding="utf-8")
-            lines.append(f'    <Sample name="s{k}" footage="{name}" position="{size:.4f}">'
+            lines.append(f'    <Sample name="s{k}" footage="{name}" position="{size:.6g}">'
                          f'{bounds}</Sample>')
         lines.append("  </Motion>")
     lines.append("</MotionLibrary>")
