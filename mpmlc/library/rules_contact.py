@@ -107,7 +107,8 @@ def check_hand_inside(lib: LoadedLibrary, sink: Sink) -> None:
         hit = _first_hit(skeleton, hands, parts, verts, owner, rest_r[0], rest_p[0], r, p)
         if hit is not None:
             k, part, joint = hit
-            sink.warning(codes.HAND_INSIDE, f"motion '{g.motion}', sample '{g.sample}': at {t[k]:g} s "
+            sink.warning(codes.HAND_INSIDE, f"motion '{g.motion}', sample '{g.sample}': at "
+                         f"{t[k]:g} s "
                          f"'{names[joint]}' is inside the body part '{names[part]}'", g.span,
                          hint="move the hand out of the body at this pose (keep the fingers "
                          "on the surface)")

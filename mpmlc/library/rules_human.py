@@ -233,7 +233,7 @@ def forearm_twist(skeleton: Skeleton, local: np.ndarray, elbow: int, wrist: int,
     rest = skeleton.rest_rotations
     chain = quat.multiply(local[:, elbow], local[:, wrist])
     rest_chain = quat.multiply(rest[elbow], rest[wrist])
-    d0 = np.broadcast_to(quat.rotate(rest[elbow], axis), chain.shape[:1] + (3,))
+    d0 = np.broadcast_to(quat.rotate(rest[elbow], axis), (*chain.shape[:1], 3))
     d = quat.rotate(local[:, elbow], np.broadcast_to(axis, d0.shape))
     swing = _swing_between(np.ascontiguousarray(d0), d)
     rel = quat.multiply(chain, quat.inverse(quat.multiply(swing, rest_chain)))
@@ -265,7 +265,8 @@ def check_twist(lib: LoadedLibrary, sink: Sink) -> None:
             twist = per_sample[k]
             if twist.max() > TWIST_LIMIT:
                 at = float(t[int(np.argmax(twist))])
-                sink.warning(codes.TWIST_RANGE, f"motion '{motion}', sample '{name}': the forearm "
+                sink.warning(codes.TWIST_RANGE, f"motion '{motion}', sample '{name}': the "
+                             "forearm "
                            f"'{skeleton.names[elbow]}' twists {math.degrees(twist.max()):.0f} "
                            f"deg from rest at {at:.3f} s (a human forearm turns at most "
                            f"{math.degrees(TWIST_LIMIT):.0f})", span,
@@ -304,7 +305,8 @@ def check_hinges(lib: LoadedLibrary, sink: Sink) -> None:
             off = np.arcsin(np.clip(np.abs(d @ normal), 0.0, 1.0))
             if off.max() > HINGE_LIMIT:
                 at = float(t[int(np.argmax(off))])
-                sink.warning(codes.OFF_HINGE, f"motion '{motion}', sample '{name}': joint '{n}' bends "
+                sink.warning(codes.OFF_HINGE, f"motion '{motion}', sample '{name}': joint "
+                             f"'{n}' bends "
                            f"{math.degrees(off.max()):.1f} deg out of its hinge plane at "
                            f"{at:.3f} s (at most {math.degrees(HINGE_LIMIT):.0f})", span,
                            hint="bend it about its hinge axis only; turn the upper bone "
@@ -327,7 +329,7 @@ def check_still_body(lib: LoadedLibrary, sink: Sink) -> None:
         motion, name, span = g.motion, g.sample, g.span
         peak = float(g.world_speed[:, body].max())
         if peak < STILL_SPEED:
-            sink.warning(codes.STILL_BODY, f"motion '{motion}', sample '{name}': nothing but the arms "
-                         f"moves (head and trunk peak at {peak:.2f} rad/s, a person's at "
+            sink.warning(codes.STILL_BODY, f"motion '{motion}', sample '{name}': nothing but "
+                         f"the arms moves (head and trunk peak at {peak:.2f} rad/s, a person's at "
                          f"least {STILL_SPEED:g})", span,
                          hint="let the head and trunk follow the gesture a little")

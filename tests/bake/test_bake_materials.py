@@ -6,13 +6,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from bake_readback import accessor, load
 from click.testing import CliRunner
 
-from bake_readback import accessor, load
 from mpmlc.cli import main
 from mpmlc.paths import bundled_resources
 
-SAMPLE = Path(__file__).resolve().parents[2] / "samples" / "presentations" / "minimal_published.mpml"
+SAMPLE = (Path(__file__).resolve().parents[2] / "samples" / "presentations"
+          / "minimal_published.mpml")
 
 
 def _triangles(doc: dict, blob: bytes, primitive: dict) -> np.ndarray:

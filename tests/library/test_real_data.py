@@ -161,7 +161,7 @@ def test_a_library_of_real_motion_capture_lints_and_loads(tmp_path: Path) -> Non
     (tmp_path / bvh).mkdir()
     for name in ("Fluid_gesture.bvh", "fast_gesture.bvh", "strong_gesture.bvh"):
         shutil.copyfile(REAL / "bvh" / name, tmp_path / bvh / name)
-    gesture = lambda name, f, pos, b: (
+    gesture = lambda name, f, pos, b: (  # noqa: E731
         f'    <Sample name="{name}" footage="{bvh}/{f}" position="{pos}">'
         + "".join(f'<Boundary time="{t}"/>' for t in b) + "</Sample>\n")
     text = (f'<MotionLibrary version="1.0" skeleton="{bvh}/fast_gesture.bvh">\n'
