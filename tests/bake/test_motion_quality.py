@@ -96,8 +96,12 @@ def bakes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Bake]:
 
 
 def test_every_sample_presentation_is_checked(bakes: dict[str, Bake]) -> None:
-    presentations = {p.stem for p in (ROOT / "samples" / "presentations").glob("*.mpml")}
-    assert presentations <= set(bakes), sorted(presentations - set(bakes))
+    # every sample the girl performs (rigged_figure.mpml is another character, with
+    # other joints: issue 12's retargeting)
+    presentations = {p.stem for p in (ROOT / "samples" / "presentations").glob("*.mpml")
+                     if 'resourcePath="girl"' in p.read_text(encoding="utf-8")}
+    assert len(presentations) >= 6 and presentations <= set(bakes), \
+        sorted(presentations - set(bakes))
 
 
 def test_forearm_and_hand_peak_speed(bakes: dict[str, Bake]) -> None:
