@@ -170,13 +170,16 @@ VITAL_DELAY: Final = _code("T306", "vital-delay", NOTE, "an interruption delayed
 SYNC_POINT_CUT: Final = _code(
     "T308", "sync-point-cut", NOTE,
     "an action synced to a word that an interruption cut from its speech, skipped")
-UNKNOWN_VOICE: Final = _code(
-    "T309", "unknown-voice", WARNING,
-    "a voice that is neither an eSpeak NG voice nor a published voice name; the agent's "
-    "default is used")
+INSTANT_RESTYLE: Final = _code(
+    "T309", "instant-restyle", WARNING,
+    "a zero-second setStateParameter that restyles a playing gesture: its pose jumps")
 NO_SYNTHESISER: Final = _code(
     "T310", "no-synthesiser", WARNING,
     "eSpeak NG cannot be loaded: speech timing is estimated and the bake is silent")
+UNKNOWN_VOICE: Final = _code(
+    "T311", "unknown-voice", WARNING,
+    "a voice that is neither an eSpeak NG voice nor a published voice name; the agent's "
+    "default is used")
 # --- LPxxx: motion libraries (spec/library.md) ---------------------------------------------
 LIBRARY_SCHEMA: Final = _code(
     "LP001", "library-schema", ERROR,
@@ -212,7 +215,7 @@ BAD_POSITION: Final = _code(
 SAME_POSITION: Final = _code(
     "LP021", "same-position", ERROR, "two samples of one motion at the same position")
 EXPRESSION_HOLE: Final = _code(
-    "LP022", "expression-hole", WARNING, "a point of the adverb box far from every sample")
+    "LP022", "expression-hole", WARNING, "the samples do not cover the adverb box")
 HOLD_NOT_STILL: Final = _code(
     "LP030", "hold-not-still", ERROR,
     "a hold phase whose start and end differ in pose or angular velocity")
@@ -230,6 +233,17 @@ BAD_VALUES: Final = _code(
     "NaN or infinite values, or rotation keys that are not unit quaternions")
 SIGN_FLIP: Final = _code(
     "LP050", "sign-flip", WARNING, "a quaternion track that flips sign between neighbouring keys")
+TOO_FAST: Final = _code(
+    "LP060", "too-fast", WARNING, "a joint turning faster than a human's (per joint group)")
+TWIST_RANGE: Final = _code(
+    "LP061", "twist-range", WARNING, "a forearm twisted beyond pronation and supination")
+OFF_HINGE: Final = _code(
+    "LP062", "off-hinge", WARNING, "an elbow or knee bending out of its hinge plane")
+STILL_BODY: Final = _code(
+    "LP063", "still-body", WARNING, "a gesture that moves nothing but the arms")
+HAND_INSIDE: Final = _code(
+    "LP064", "hand-inside", WARNING,
+    "a hand or finger inside another body part at a still moment")
 # --- G5xx: output --------------------------------------------------------------------------
 OUTPUT_UNWRITABLE: Final = _code(
     "G500", "output-unwritable", ERROR, "the output file cannot be written")

@@ -3,7 +3,7 @@
 - `voice` given as a published name (the Microsoft voices the MPML3D documents name:
   Susan, Mary, Mike, Sam, ...): the voice in `PUBLISHED`, each one distinct.
 - `voice` given as an eSpeak NG name (`en-us`, `en-gb+f3`, `de`, ...): that voice.
-- `voice` unknown to both: a warning (T309) and the agent's default.
+- `voice` unknown to both: a warning (T311) and the agent's default.
 - No `voice`: a default of its own, distinct from every other agent's: the next of
   `FEMALE_DEFAULTS` or `MALE_DEFAULTS` by the model's sex where the model's name says it
   (girl, woman, ...), alternating female and male otherwise.

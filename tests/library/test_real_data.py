@@ -168,9 +168,9 @@ def test_a_library_of_real_motion_capture_lints_and_loads(tmp_path: Path) -> Non
             '  <Motion name="talk" kind="gesture">\n'
             '    <Adverb name="energy" min="0" max="1" default="0.5"/>\n'
             '    <Phase name="prepare"/><Phase name="stroke"/><Phase name="return"/>\n'
-            + gesture("fluid", "Fluid_gesture.bvh", "0.1666666666667", (0.5, 2, 4, 6))
+            + gesture("fluid", "Fluid_gesture.bvh", "0", (0.5, 2, 4, 6))
             + gesture("fast", "fast_gesture.bvh", "0.5", (0.5, 2, 4, 6))
-            + gesture("strong", "strong_gesture.bvh", "0.8333333333333", (0.5, 3, 9, 14))
+            + gesture("strong", "strong_gesture.bvh", "1", (0.5, 3, 9, 14))
             + "  </Motion>\n</MotionLibrary>\n")
     lib = tmp_path / "mocap.xml"
     lib.write_text(text)
@@ -178,7 +178,12 @@ def test_a_library_of_real_motion_capture_lints_and_loads(tmp_path: Path) -> Non
     lint_library(lib, sink)
     assert not sink.errors, [d.message for d in sink.errors]
     codes = {d.code for d in sink.diagnostics}
-    assert codes <= {"LP002", "LP006", "LP033"}  # frame-count quirk, mid-pose starts, the map note
+    # the frame-count quirk; mocap starts mid-pose; the map note; the human-motion warnings
+    # on what the capture really does: strong_gesture's elbow spikes to 33.9 rad/s (LP060),
+    # and the Greta elbows carry some forearm roll, so they leave a pure hinge plane (LP062)
+    assert codes <= {"LP002", "LP006", "LP033", "LP060", "LP062"}
+    fast = [d.message for d in sink.diagnostics if d.code == "LP060"]
+    assert fast and all("sample 'strong'" in m and "'RightElbow'" in m for m in fast)
     library = load_library(lib, Sink())
     assert library is not None and len(library.skeleton.names) == 23
     talk = library.motions["talk"]
