@@ -381,6 +381,22 @@ def lint_phases(libraries: tuple[Path, ...], **common: Any) -> None:
 
 
 @main.command()
+@click.argument("library", metavar="LIB")
+@_report_options
+def describe(library: str, **common: Any) -> None:
+    """List a motion library's gestures: adverbs, phases, flags, durations (gestures.md).
+
+    LIB is a library.xml, a folder holding one, or a bundled character (`girl`)."""
+    from mpmlc.describe import describe as run_describe, library_argument
+
+    def body(sink: Sink) -> None:
+        text = run_describe(library_argument(library), sink)
+        if text is not None:
+            click.echo(text, nl=False)
+    _run(_make_report(**common), body)
+
+
+@main.command()
 @click.argument("name", type=click.Choice(["mpml3d", "library"]), default="mpml3d")
 def schema(name: str) -> None:
     """Print the path of a shipped XSD (for XML editors)."""
