@@ -19,7 +19,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 TARGET = ROOT / "docs" / "architecture.md"
 SAMPLE = ROOT / "docs" / "tutorial" / "01_hello.mpml"
-PACKAGES = ("diagnostics", "front", "library", "timeline", "motion", "bake")
+PACKAGES = ("diagnostics", "front", "library", "timeline", "motion", "bake", "inspect")
 FRAME_TIME = 1.0  # seconds: the frame whose pose is shown
 
 
@@ -290,6 +290,9 @@ codes).
 - `mpmlc/xmlsafe.py` (top level, not in `front/`): the safe XML reader (no entities, no
   DTD, no network, bounded size) is shared by the front end and the library reader.
 - `mpmlc/paths.py`: where the shipped schemas and bundled resources are, inside the wheel.
+- Tools for authors beside the stages: `mpmlc/describe.py` (`mpmlc describe`: a library's
+  declaration as Markdown, also docs/gestures.md) and `mpmlc/inspect/` (`mpmlc inspect`:
+  footage read by the library stage's readers, analysed with `motion`).
 - `mpmlc/resources/girl/`: the bundled character, so that `resourcePath="girl"` works in
   an installed mpmlc with no repository at hand (`samples/characters/girl/` holds the
   script that authors it).

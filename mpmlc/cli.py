@@ -397,6 +397,40 @@ def describe(library: str, **common: Any) -> None:
 
 
 @main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@click.option("--joints", metavar="PATTERNS", default="",
+              help="The joints to analyse: names or shell patterns, comma separated "
+                   "('Right*,Left*'); default every animated joint but the root.")
+@click.option("--animation", help="glTF: the animation to inspect (default: the first).")
+@click.option("--scale", type=click.FloatRange(min=1e-6, max=1e6), default=0.01,
+              show_default=True, help="BVH: file units to metres.")
+@click.option("--rest-at", type=click.FloatRange(min=0.0), metavar="SECONDS",
+              help="Measure distance from the pose at this time instead of the file's rest "
+                   "pose (BVH rest is the hierarchy's zero pose, often a T-pose).")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="Also write the curves and suggested boundaries as an SVG.")
+@_report_options(format_help="text: the report with a terminal plot; json: every number "
+                 "(the curves too), with diagnostics as text on stderr; sarif: diagnostics only.")
+def inspect(file: Path, joints: str, animation: str | None, scale: float,
+            rest_at: float | None, plot_path: Path | None, **common: Any) -> None:
+    """Look inside footage (BVH, glTF, GLB): joints, frames, root motion, rests, speed."""
+    from mpmlc.inspect import InspectOptions, inspect_footage, write_plot
+
+    report = _make_report(**common)
+    patterns = tuple(p.strip() for p in joints.split(",") if p.strip())
+    options = InspectOptions(patterns, animation, scale, rest_at, report.format == "json")
+
+    def body(sink: Sink) -> None:
+        result = inspect_footage(file, options, sink)
+        if result is None or (plot_path is not None and not write_plot(plot_path, result, sink)):
+            return
+        if report.format != "sarif":
+            click.echo(result.text, nl=False)
+    _run(Report(**{**report.__dict__, "format": "text"}) if report.format == "json" else report,
+         body)
+
+
+@main.command()
 @click.argument("name", type=click.Choice(["mpml3d", "library"]), default="mpml3d")
 def schema(name: str) -> None:
     """Print the path of a shipped XSD (for XML editors)."""
