@@ -41,7 +41,7 @@ _TABLE: tuple[tuple[str, str, str, str], ...] = (
     ("S205", "bad-sync-reference", "error", "a start reference that is malformed, points forward, or forms a cycle"),
     ("S206", "bad-align", "error", "align without start, on a non-gesture, or naming a phase the motion lacks"),
     ("S210", "call-syntax", "error", "the action text is not a call receiver.verb(args)"),
-    ("S211", "unknown-verb", "warning", "an action verb mpmlc does not know (skipped when baking)"),
+    ("S211", "unknown-verb", "error", "an action verb mpmlc does not know"),
     ("S212", "arity", "error", "too few or too many arguments for the verb"),
     ("S213", "argument-type", "error", "an argument of the wrong type (string, number, boolean)"),
     ("S214", "unknown-keyword", "error", "a keyword argument the verb or motion does not take"),

@@ -195,8 +195,8 @@ def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None
         return check_gesture(call, entity, libraries.get(entity.name), sink)
     params = SIGNATURES.get(call.verb)
     if params is None:
-        sink.warning("S211", f"unknown verb '{call.verb}'; this action is skipped when baking",
-                     call.verb_span, did_you_mean(call.verb, VERBS, "verbs"))
+        sink.error("S211", f"unknown verb '{call.verb}'", call.verb_span,
+                   did_you_mean(call.verb, VERBS, "verbs"))
         return None
     bound = bind(call, call.verb, params, sink)
     if bound is None:

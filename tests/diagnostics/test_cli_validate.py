@@ -52,7 +52,7 @@ def test_text_format_as_cli_md_shows(broken: Path) -> None:
            "      |               ^^^^\n" \
            "  hint: did you mean 'yuki'? (entities: yuki, ken)\n" in err
     assert "hunter2secret" not in err and "*************" in err  # masked in the source line
-    assert err.rstrip().endswith("2 errors, 2 warnings")
+    assert err.rstrip().endswith("3 errors, 1 warning")
     assert "Traceback" not in err
 
 
@@ -89,8 +89,8 @@ def test_sarif_has_the_required_structure(broken: Path) -> None:
 
 def test_strict_quiet_and_max_errors(tmp_path: Path, broken: Path) -> None:
     warn = tmp_path / "warn.mpml"
-    warn.write_text(BROKEN.replace("yuko", "yuki").replace("speak(42)", 'speak("hi")'),
-                    encoding="utf-8")
+    warn.write_text(BROKEN.replace("yuko", "yuki").replace("speak(42)", 'speak("hi")')
+                    .replace("dance()", "wait(1)"), encoding="utf-8")
     assert _run("validate", str(warn))[0] == 0
     assert _run("validate", str(warn), "--strict")[0] == 1
     code, _, err = _run("validate", str(broken), "--quiet", "--no-color")
@@ -118,3 +118,20 @@ def test_every_code_is_documented() -> None:
         encoding="utf-8")
     missing = [code for code in CODES if f"### {code}" not in docs]
     assert missing == []
+
+
+def test_a_misspelt_verb_is_an_error_and_nothing_is_baked(tmp_path: Path) -> None:
+    """issue 19: `aiko.speek(...)` was a warning, the bake exited 0 without the speech."""
+    doc = tmp_path / "speek.mpml"
+    doc.write_text('<?xml version="1.0" encoding="UTF-8"?>\n<MPML3D version="1.0">\n'
+                   '  <Head><Scene name="s"><Entity type="human" name="aiko" '
+                   'resourcePath="girl"/></Scene></Head>\n'
+                   '  <Body startImmediately="t"><Task name="t" priority="0">\n'
+                   '    <Action>aiko.speek("Hello")</Action>\n'
+                   '  </Task></Body>\n</MPML3D>\n', encoding="utf-8")
+    out = tmp_path / "speek.glb"
+    code, _, err = _run("bake", str(doc), "-o", str(out), "--no-color")
+    assert code == 1 and not out.exists()
+    assert f"{doc}:5:18: error[S211]: unknown verb 'speek'\n" in err
+    assert "hint: did you mean 'speak'?" in err
+    assert err.rstrip().endswith("1 error, 0 warnings")
