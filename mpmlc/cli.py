@@ -20,6 +20,7 @@ import click
 
 from mpmlc import __version__
 from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span
+from mpmlc.diagnostics.codes import ALWAYS_SHOWN
 from mpmlc.diagnostics.render import (SourceCache, plain, render_json, render_sarif,
                                       render_text, summary)
 
@@ -85,7 +86,8 @@ def _visible(report: Report, diagnostics: Sequence[Diagnostic]) -> list[Diagnost
     shown = [d for d in diagnostics
              if d.severity is Severity.ERROR
              or (d.severity is Severity.WARNING and not report.quiet)
-             or (d.severity is Severity.NOTE and report.verbose and not report.quiet)]
+             or (d.severity is Severity.NOTE and (report.verbose or d.code in ALWAYS_SHOWN)
+                 and not report.quiet)]
     if report.max_errors:
         limited, errors = [], 0
         for d in shown:

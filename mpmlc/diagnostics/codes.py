@@ -101,3 +101,6 @@ _TABLE: tuple[tuple[str, str, str, str], ...] = (
 )
 
 CODES: dict[str, Code] = {row[0]: Code(*row) for row in _TABLE}
+
+# Notes shown without --verbose (not with --quiet): they say that the user's file changed.
+ALWAYS_SHOWN = frozenset({"X107"})

@@ -176,14 +176,21 @@ def rewrite_typography(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] =
     if read is None:
         return 0
     data, text = read
+    original = Source(str(path), text)
     count = 0
+    where: list[int] = []  # offsets in the original text of what was rewritten
     spots = markup_spots(text) if _parse(text, str(path), Sink()) is None else []
+    markup = [(s.start, s.end, s.replacement) for s in spots]
     if spots:
         count += sum(not s.silent for s in spots)
-        text = apply(text, [(s.start, s.end, s.replacement) for s in spots])
+        where += [s.start for s in spots if not s.silent]
+        text = apply(text, markup)
     _, builder = _check(path, text, Sink(), _roots(path, resource_dirs), read_library)
     if builder is not None and builder.fixes:
         count += len(builder.fixes)
+        # back through the markup fixes, which may have lengthened the text ("–" -> "--")
+        where += [a - sum(len(r) - (e - s) for s, e, r in markup if s < a)
+                  for a, _, _ in builder.fixes]
         text = apply(text, builder.fixes)
     if count:
         try:
@@ -192,8 +199,12 @@ def rewrite_typography(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] =
             sink.error("X100", f"cannot rewrite the file: {exc.strerror or type(exc).__name__}",
                        Span(str(path)))
             return 0
+        places = [original.position(offset) for offset in sorted(where)]
+        shown = ", ".join(f"{line}:{column}" for line, column in places[:12])
+        more = f" and {len(places) - 12} more" if len(places) > 12 else ""
+        first = min(where) if where else 0
         sink.note("X107", f"rewrote {count} typographic character{'s' * (count != 1)} to "
-                  "ASCII", Span(str(path)))
+                  f"ASCII, at {shown}{more} (line:column)", original.span(first, first + 1))
     return count
 
 

@@ -135,3 +135,42 @@ def test_a_misspelt_verb_is_an_error_and_nothing_is_baked(tmp_path: Path) -> Non
     assert f"{doc}:5:18: error[S211]: unknown verb 'speek'\n" in err
     assert "hint: did you mean 'speak'?" in err
     assert err.rstrip().endswith("1 error, 0 warnings")
+
+
+TYPOGRAPHIC = """<?xml version="1.0" encoding="UTF-8"?>
+<MPML3D version="1.0">
+  <Head>
+    <Scene name=\u201cs\u201d>
+      <Entity type="human" name="yuki" resourcePath="girl"/>
+    </Scene>
+  </Head>
+  <!\u2013 a comment \u2013>
+  <Body startImmediately="t">
+    <Task name="t" priority="0">
+      <Action>yuki.speak(\u201cHello\u201d)</Action>
+    </Task>
+  </Body>
+</MPML3D>
+"""
+
+
+def test_fix_typography_always_says_what_and_where(tmp_path: Path) -> None:
+    """issue 19: the rewrite said nothing without -v; now it counts and locates."""
+    path = tmp_path / "typo.mpml"
+    path.write_text(TYPOGRAPHIC, encoding="utf-8")
+    places = [f"{n}:{line.index(ch, start) + 1}"
+              for n, line in enumerate(TYPOGRAPHIC.splitlines(), 1)
+              for ch in "\u201c\u201d\u2013" for start in range(len(line))
+              if line.find(ch, start) == start]
+    assert len(places) == 6
+    code, _, err = _run("validate", "--fix-typography", str(path), "--no-color")
+    assert code == 0
+    order = sorted(places, key=lambda p: tuple(int(x) for x in p.split(":")))
+    assert (f"{path}:4:17: note[X107]: rewrote 6 typographic characters to ASCII, at "
+            f"{', '.join(order)} (line:column)\n") in err
+    assert "\u201c" not in path.read_text(encoding="utf-8")
+    code, _, err = _run("validate", "--fix-typography", str(path), "--no-color")
+    assert code == 0 and "X107" not in err  # nothing left to rewrite, nothing said
+    path.write_text(TYPOGRAPHIC, encoding="utf-8")
+    _, _, quiet = _run("validate", "--fix-typography", "-q", str(path), "--no-color")
+    assert quiet == ""
