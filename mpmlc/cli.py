@@ -76,6 +76,24 @@ def _resource_option(func: F) -> F:
              "(repeatable; bundled resources come last).")(func)
 
 
+def _jobs_option(func: F) -> F:
+    return click.option("--jobs", "-j", type=click.IntRange(min=1), metavar="N",
+                        help="Documents at once, each in its own process "
+                             "(default: the number of cores).")(func)
+
+
+def _report_crashes(outcomes: Sequence[Any], report: Report) -> None:
+    """A bug in mpmlc on one document of many: say which, and exit 3 after the rest."""
+    crashed = [o for o in outcomes if o.status == 3]
+    for outcome in crashed:
+        if report.debug and outcome.crash:
+            click.echo(outcome.crash, err=True, nl=False)
+        click.echo(f"mpmlc: internal error on {outcome.path}; run again with --debug to see "
+                   "the traceback", err=True)
+    if crashed:
+        sys.exit(3)
+
+
 def _make_report(fmt: str, strict: bool, max_errors: int, quiet: bool, verbose: bool,
                  no_color: bool, debug: bool) -> Report:
     color = not no_color and "NO_COLOR" not in os.environ
@@ -173,20 +191,25 @@ def main() -> None:
 @_resource_option
 @click.option("--fix-typography", is_flag=True,
               help="Rewrite typographic quotes and dashes to ASCII in place (atomically).")
+@_jobs_option
 @_report_options
 def validate(files: tuple[Path, ...], resource_dirs: tuple[Path, ...], fix_typography: bool,
-             **common: Any) -> None:
+             jobs: int | None, **common: Any) -> None:
     """Check MPML3D documents: XML, schema, names, calls, bindings, resources."""
-    from mpmlc.pipeline import FrontOptions, validate as run_validate
+    from mpmlc.batch import default_jobs, validate_many
+    from mpmlc.pipeline import FrontOptions
 
     report = _make_report(**common)
     options = FrontOptions(tuple(resource_dirs), fix_typography)
+    outcomes: list[Any] = []
 
     def body(sink: Sink) -> None:
-        for path in files:
-            document = run_validate(path, options, sink)
-            if document is not None:
-                sink.redact.update(document.secrets)
+        # every document on its own (in worker processes with --jobs), shown together
+        outcomes.extend(validate_many(files, options, report.strict, jobs or default_jobs()))
+        for outcome in outcomes:
+            sink.diagnostics.extend(outcome.diagnostics)
+            sink.redact.update(outcome.secrets)
+        _report_crashes(outcomes, report)
     _run(report, body)
 
 
@@ -258,9 +281,14 @@ def _timeline_flags(func: F) -> F:
 
 
 @main.command()
-@click.argument("file", type=click.Path(path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="The glTF to write: .glb (binary) or .gltf (embedded buffer).")
+@click.argument("files", nargs=-1, required=True,
+                type=click.Path(path_type=Path))
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
+              help="The glTF to write: .glb (binary) or .gltf (embedded buffer); one FILE.")
+@click.option("--out-dir", type=click.Path(file_okay=False, path_type=Path),
+              help="Bake every FILE into DIR/NAME.glb (made if missing); one line per "
+                   "failure, exit status the worst.")
+@_jobs_option
 @_resource_option
 @_timeline_flags
 @click.option("--fps", type=click.FloatRange(min=1.0, max=240.0), default=30.0,
@@ -274,17 +302,29 @@ def _timeline_flags(func: F) -> F:
               help="Also write speak/write captions as WebVTT.")
 @click.option("--no-secondary", is_flag=True, help="Leave out breathing and swaying.")
 @_report_options
-def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
+def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
+         jobs: int | None, resource_dirs: tuple[Path, ...],
          event: tuple[tuple[str, float], ...], events_file: Path | None, max_duration: float,
          fps: float, tolerance: float, trace: Path | None, captions: Path | None,
          no_secondary: bool, **common: Any) -> None:
-    """Compile a presentation into a glTF 2.0 animation (.glb or .gltf)."""
+    """Compile presentations into glTF 2.0 animations (.glb or .gltf).
+
+    One FILE with -o OUT; or many with --out-dir DIR, --jobs at a time."""
     from mpmlc.pipeline import BakeOptions, FrontOptions, bake as run_bake
 
     report = _make_report(**common)
+    _terminate_as_interrupt()
+    if out_dir is not None or len(files) > 1:
+        _bake_many(files, output, out_dir, jobs, trace, captions, report,
+                   lambda sink: _timeline_options(event, events_file, max_duration, sink),
+                   lambda timeline: BakeOptions(Path("unused.glb"), fps, tolerance, None, None,
+                                                not no_secondary, timeline),
+                   FrontOptions(tuple(resource_dirs)))
+    if output is None:
+        raise click.UsageError("give -o OUT for one FILE, or --out-dir DIR")
     if output.suffix.lower() not in (".glb", ".gltf"):
         raise click.BadParameter(f"'{output}' must end in .glb or .gltf", param_hint="-o")
-    _terminate_as_interrupt()
+    file = files[0]
 
     def body(sink: Sink) -> None:
         timeline = _timeline_options(event, events_file, max_duration, sink)
@@ -295,6 +335,55 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
         with _progress(report) as progress:
             run_bake(file, FrontOptions(tuple(resource_dirs)), options, sink, progress)
     _run(report, body)
+
+
+def _bake_many(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
+               jobs: int | None, trace: Path | None, captions: Path | None, report: Report,
+               timeline: Callable[[Sink], Any], options: Callable[[Any], Any],
+               front: Any) -> NoReturn:
+    """bake FILE... --out-dir DIR: one line per failure, a summary, the worst status."""
+    from mpmlc.batch import bake_many, clashes, default_jobs, failure_line, worst
+
+    if out_dir is None or output is not None:
+        raise click.UsageError("many FILEs are baked with --out-dir DIR (not -o)")
+    if trace is not None or captions is not None:
+        raise click.UsageError("--trace and --captions name one file: bake the documents "
+                               "that need them one at a time")
+    for first, second in clashes(files, out_dir):
+        raise click.UsageError(f"{first} and {second} would both write "
+                               f"{out_dir / (second.stem + '.glb')}")
+    sink = Sink()
+    timeline_options = timeline(sink)
+    if not sink.has_errors:
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            sink.error("G500", f"cannot make the output folder: {exc.strerror or exc}",
+                       Span(str(out_dir)))
+    if sink.has_errors:
+        sys.exit(_emit(report, sink))
+    try:
+        outcomes = bake_many(files, front, options(timeline_options), out_dir, report.strict,
+                             jobs or default_jobs())
+    except KeyboardInterrupt:
+        click.echo("mpmlc: interrupted", err=True)
+        sys.exit(130)
+    if report.format != "text" or report.verbose:
+        for outcome in outcomes:
+            sink.diagnostics.extend(outcome.diagnostics)
+            sink.redact.update(outcome.secrets)
+        _emit(report, sink)
+    else:
+        for outcome in outcomes:
+            if outcome.status:
+                click.echo(failure_line(outcome), err=True)
+    failed = sum(1 for o in outcomes if o.status)
+    if not report.quiet and report.format == "text":
+        click.echo(f"baked {len(outcomes) - failed} of {len(outcomes)} document"
+                   f"{'s' * (len(outcomes) != 1)} into {out_dir}"
+                   + (f"; {failed} failed" if failed else ""), err=True)
+    _report_crashes(outcomes, report)
+    sys.exit(worst(outcomes))
 
 
 class _progress:

@@ -19,7 +19,11 @@ from mpmlc.diagnostics import Sink
 from mpmlc.front.model import Document
 
 if TYPE_CHECKING:
+    from mpmlc.library.types import Library
     from mpmlc.timeline.types import Timeline
+
+    # how a library file becomes a Library: load_library, or a cache of it (batch.py)
+    LoadLibrary = Callable[[Path, Sink], Library | None]
 
 
 @dataclass(frozen=True)
@@ -56,14 +60,15 @@ def validate(path: Path, options: FrontOptions, sink: Sink) -> Document | None:
 
 
 def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
-             sink: Sink) -> "Timeline | None":
+             sink: Sink, load: "LoadLibrary | None" = None) -> "Timeline | None":
     """Front end, libraries, then the reactive schedule (no poses written)."""
     document = validate(path, front, sink)
     if document is None or sink.has_errors:
         return None
-    from mpmlc.library import load_library
+    from mpmlc.library import load_library as read_library
     from mpmlc.timeline import build_timeline
 
+    load_library = load or read_library
     libraries = {}
     for entity in document.entities:
         if entity.animated and entity.library_path is not None:
@@ -78,10 +83,11 @@ def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
 
 
 def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,
-         progress: Progress | None = None) -> "Timeline | None":
+         progress: Progress | None = None, load: "LoadLibrary | None" = None
+         ) -> "Timeline | None":
     """Simulate, then evaluate every frame and write the glTF (and trace, captions)
     atomically. Returns the timeline when the output was written."""
-    timeline = simulate(path, front, options.timeline, sink)
+    timeline = simulate(path, front, options.timeline, sink, load)
     if timeline is None or sink.has_errors:
         return None
     from mpmlc.bake import bake_timeline

@@ -138,3 +138,39 @@ def lint_library(folder: Path, motions: int = 20, samples_per_motion: int = 10) 
     path = folder / "library.xml"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
+
+
+_SMALL_GESTURES = ("hello", "beat", "show_size", "point", "fold_arms", "shrug")
+
+
+def small_document(index: int) -> str:
+    """A small presentation (one agent, two gestures and a sentence, a few seconds), the
+    index choosing the gestures and words: for batch bakes of many documents."""
+    first = _SMALL_GESTURES[index % 6]
+    second = _SMALL_GESTURES[(index // 6) % 6]
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<MPML3D version="1.0">
+  <Head>
+    <Scene name="small_{index}">
+      <Entity type="human" name="yuki" resourcePath="girl"/>
+    </Scene>
+  </Head>
+  <Body startImmediately="talk">
+    <Task name="talk" priority="0">
+      <Action>yuki.gesture("{first}")</Action>
+      <Action>yuki.speak("This is document number {index}.")</Action>
+      <Action>yuki.gesture("{second}")</Action>
+    </Task>
+  </Body>
+</MPML3D>
+"""
+
+
+def write_small_documents(folder: Path, count: int) -> list[Path]:
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for i in range(count):
+        path = folder / f"small_{i:03d}.mpml"
+        path.write_text(small_document(i), encoding="utf-8")
+        paths.append(path)
+    return paths
