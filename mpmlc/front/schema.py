@@ -47,15 +47,53 @@ _CHILDREN = {
 }
 
 
+# where each element belongs: the inverse of _CHILDREN
+_PARENTS = {child: parent for parent, words in _CHILDREN.items()
+            for child in re.findall(r"<(\w+)>", words)}
+
+
 @functools.lru_cache(maxsize=1)
-def _schema() -> etree.XMLSchema:
+def _schema_tree() -> Any:
     from mpmlc.paths import schema_path
 
-    tree = etree.parse(str(schema_path("mpml3d")),
+    return etree.parse(str(schema_path("mpml3d")),
                        etree.XMLParser(resolve_entities=False, no_network=True))
+
+
+@functools.lru_cache(maxsize=1)
+def _schema() -> etree.XMLSchema:
+    tree = etree.ElementTree(etree.fromstring(etree.tostring(_schema_tree())))
     for node in list(tree.iter(_XS + "assert", _XS + "assertion")):
         node.getparent().remove(node)
     return etree.XMLSchema(tree)
+
+
+def attributes_of(element: str) -> list[str]:
+    """The attributes the shipped XSD declares for an element, in its order.
+
+    >>> attributes_of("Action")
+    ['id', 'start', 'align']
+    """
+    tree = _schema_tree()
+    names: list[str] = []
+    for decl in tree.iter(_XS + "element"):
+        if decl.get("name") != element:
+            continue
+        types = [decl] + [t for t in tree.iter(_XS + "complexType")
+                          if decl.get("type") and t.get("name") == decl.get("type")]
+        for kind in types:
+            names += [a.get("name") for a in kind.iter(_XS + "attribute")
+                      if a.get("name") and a.get("name") not in names]
+    return names
+
+
+def _placement(element: str) -> str:
+    """Where an element belongs, or that it is none of MPML3D's, for a hint."""
+    parent = _PARENTS.get(element)
+    if parent is None:
+        return (f"<{element}> is not an element of MPML3D: check the spelling "
+                f"(`mpmlc schema` prints the path of the XSD, which lists them all)")
+    return f"<{element}> belongs in <{parent}>, which holds {_CHILDREN[parent]}"
 
 
 _ELEMENT = re.compile(r"^Element '([^']+)'(?:, attribute '([^']+)')?: (.*)$", re.S)
@@ -82,8 +120,10 @@ def _explain(element: str, attribute: str | None, message: str,
     parent_words = _CHILDREN.get(element)
     if attribute:
         if "is not allowed" in message:
+            known = attributes_of(element)
             return (f"<{element}> has no attribute '{attribute}'",
-                    "see docs/language.md for the attributes of each element")
+                    f"<{element}> takes {', '.join(known)}" if known
+                    else f"<{element}> takes no attributes")
         if "is required but missing" in message:
             return f"<{element}> needs the attribute '{attribute}'", None
         value = None
@@ -112,7 +152,7 @@ def _explain(element: str, attribute: str | None, message: str,
         expected = _expected(message)
         return (f"<{element}> is not allowed here" + (f"; expected {expected}" if expected
                                                       else ""),
-                "check the spelling and the nesting (docs/language.md, section 1)")
+                _placement(element))
     if "Missing child element" in message:
         expected = _expected(message)
         return (f"<{element}> is missing {expected or 'a child element'}",

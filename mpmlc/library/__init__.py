@@ -1,4 +1,4 @@
-"""The library stage: motion libraries and their footage (spec/library.md).
+"""The library stage: motion libraries and their footage (docs/library.md).
 
 `read_library_decl` is pure Python (validate uses it); `load_library` reads the skeleton
 and every footage into numpy arrays and is imported only when called, so that importing

@@ -1,4 +1,4 @@
-"""`mpmlc lint-phases`: every LP rule of spec/library.md, run on a read library.
+"""`mpmlc lint-phases`: every LP rule of docs/library.md, run on a read library.
 
 LP001 (schema), LP002 (footage unreadable), LP003 (joints) and LP041 (values) come from
 the readers while the library is read; the rules below judge what was read. The order

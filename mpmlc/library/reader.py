@@ -124,7 +124,8 @@ def _schema_errors(root: Any, file: str, lines: list[str], sink: Sink) -> bool:
                 "library" if tag == "Motion" else "motion")
         where = element_span(file, lines, element) if element is not None else Span(file)
         sink.error("LP001", f"{tag or 'library'}: {reason}" if tag else reason, where,
-                   hint="see schema/motion-library.xsd and docs/library.md")
+                   hint="the library format is `mpmlc schema library` (an XSD); "
+                   "`mpmlc describe` shows a library that reads")
     return found
 
 

@@ -174,3 +174,20 @@ def test_fix_typography_always_says_what_and_where(tmp_path: Path) -> None:
     path.write_text(TYPOGRAPHIC, encoding="utf-8")
     _, _, quiet = _run("validate", "--fix-typography", "-q", str(path), "--no-color")
     assert quiet == ""
+
+
+def test_hints_name_what_an_installed_mpmlc_has(tmp_path: Path) -> None:
+    """issue 19: hints sent users to "docs/language.md, section 1" (no numbered sections,
+    and docs/ is not in the wheel); now they say the fix, or name a command."""
+    golden = Path(__file__).resolve().parents[1] / "golden"
+    hints = [line for path in golden.rglob("*.txt")
+             for line in path.read_text(encoding="utf-8").splitlines()
+             if line.lstrip().startswith("hint:")]
+    assert len(hints) > 50
+    assert not [h for h in hints if "docs/" in h or ".md" in h or "section" in h]
+    library = tmp_path / "library.xml"
+    library.write_text('<MotionLibrary version="1.0" skeleton="s.bvh" transitionRate="0.5">'
+                       '<Motion name="m" kind="dance"/></MotionLibrary>', encoding="utf-8")
+    _, _, err = _run("lint-phases", str(library), "--no-color")
+    assert "error[LP001]" in err and "docs/" not in err
+    assert "hint: the library format is `mpmlc schema library`" in err
