@@ -85,6 +85,14 @@ def _reword(d: Any) -> Any:
     return d
 
 
+def _explain(d: Any, text: str) -> Any:
+    """An X103 in plain words, at the place to fix (a missing end tag: where it belongs)."""
+    from mpmlc.front.schema import children_of
+    from mpmlc.front.unclosed import relocate
+
+    return relocate(_reword(d), text, children_of())
+
+
 def _parse(text: str, file: str, sink: Sink) -> Any:
     """Parse; when that fails because of typographic characters in markup, one X104 per
     character instead of the parser's first complaint."""
@@ -99,7 +107,7 @@ def _parse(text: str, file: str, sink: Sink) -> Any:
         return None
     spots = [s for s in markup_spots(text) if not s.silent]
     if not spots:
-        sink.extend([_reword(d) for d in scratch.diagnostics])
+        sink.extend([_explain(d, text) for d in scratch.diagnostics])
         return None
     source = Source(file, text)
     for spot in spots:

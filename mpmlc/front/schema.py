@@ -68,6 +68,18 @@ def _schema() -> etree.XMLSchema:
     return etree.XMLSchema(tree)
 
 
+def children_of() -> dict[str, frozenset[str]]:
+    """The elements each element may hold (text-only ones hold none).
+
+    >>> sorted(children_of()["Task"]), children_of()["Action"]
+    (['Action'], frozenset())
+    """
+    holders = {parent: frozenset(re.findall(r"<(\w+)>", words))
+               for parent, words in _CHILDREN.items()}
+    return {**{leaf: frozenset() for leaf in ("Action", "Property", "Resource",
+                                              "BindParameter", "Perception")}, **holders}
+
+
 def attributes_of(element: str) -> list[str]:
     """The attributes the shipped XSD declares for an element, in its order.
 

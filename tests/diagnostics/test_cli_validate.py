@@ -191,3 +191,51 @@ def test_hints_name_what_an_installed_mpmlc_has(tmp_path: Path) -> None:
     _, _, err = _run("lint-phases", str(library), "--no-color")
     assert "error[LP001]" in err and "docs/" not in err
     assert "hint: the library format is `mpmlc schema library`" in err
+
+
+UNCLOSED = """<?xml version="1.0" encoding="UTF-8"?>
+<MPML3D version="1.0">
+  <Head>
+    <Scene name="s">
+      <Entity type="human" name="yuki" resourcePath="girl"/>
+    </Scene>
+  </Head>
+  <Body startImmediately="a">
+    <Task name="a" priority="0">
+      <Action>yuki.speak("one")</Action>
+    <!-- the end tag of task a belongs here -->
+    <Task name="b" priority="0">
+      <Action>yuki.speak("two")</Action>
+    </Task>
+  </Body>
+</MPML3D>
+"""
+
+
+def test_a_missing_end_tag_is_pointed_at_where_it_belongs(tmp_path: Path) -> None:
+    """issue 19: the hint at </Body> said "write </Task> first", and doing so gave a
+    second error at the line where the end tag belonged. Now the error is there, and
+    following the hint once gives a valid document."""
+    path = tmp_path / "unclosed.mpml"
+    path.write_text(UNCLOSED, encoding="utf-8")
+    code, _, err = _run("validate", str(path), "--no-color")
+    assert code == 1
+    assert err.splitlines()[0] == (
+        f"{path}:12:5: error[X103]: the XML is not well-formed: <Task>, opened on line 9, "
+        "is not closed before <Task> on line 12, which it cannot hold (the parser noticed "
+        "at </Body>)")
+    assert "  hint: write </Task> here, before <Task>" in err
+    lines = UNCLOSED.splitlines(keepends=True)
+    lines[11] = lines[11][:4] + "</Task>\n" + lines[11]  # at 12:5, as the hint says
+    path.write_text("".join(lines), encoding="utf-8")
+    assert _run("validate", str(path), "--no-color") == (0, "", "")
+
+
+def test_a_missing_end_tag_of_a_text_element_stays_at_the_mismatch(tmp_path: Path) -> None:
+    path = tmp_path / "action.mpml"
+    path.write_text(UNCLOSED.replace('speak("one")</Action>', 'speak("one")')
+                    .replace("<!-- the end tag of task a belongs here -->", "</Task>"),
+                    encoding="utf-8")
+    _, _, err = _run("validate", str(path), "--no-color")
+    assert err.startswith(f"{path}:11:12: error[X103]: the XML is not well-formed: </Task> "
+                          "closes <Action>, which was opened on line 10; write </Action> first")
