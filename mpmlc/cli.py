@@ -44,14 +44,15 @@ class Report:
 
 
 def _report_options(func: F | None = None, *,
-                    format_help: str = "How to print diagnostics.") -> Any:
+                    format_help: str = "How to print diagnostics.",
+                    formats: tuple[str, ...] = ("text", "json", "sarif")) -> Any:
     """The options every checking command shares (cli.md, 'Common options').
 
     Used bare (`@_report_options`) or with a command-specific `--format` help."""
     if func is None:
-        return lambda f: _report_options(f, format_help=format_help)
+        return lambda f: _report_options(f, format_help=format_help, formats=formats)
     options = [
-        click.option("--format", "fmt", type=click.Choice(["text", "json", "sarif"]),
+        click.option("--format", "fmt", type=click.Choice(list(formats)),
                      default="text", show_default=True, help=format_help),
         click.option("--strict", is_flag=True, help="Treat warnings as errors (exit 1)."),
         click.option("--max-errors", type=click.IntRange(min=0), default=0, show_default=True,
@@ -412,9 +413,11 @@ class _progress:
 @click.argument("file", type=click.Path(path_type=Path))
 @_resource_option
 @_timeline_flags
-@_report_options(format_help="text: the timeline as a table; json: the trace document "
-                 "(as bake --trace writes it), with diagnostics as text on stderr; "
-                 "sarif: diagnostics only.")
+@_report_options(format_help="text: the timeline as a table on a terminal, else one "
+                 "aligned line per event; tsv: tab-separated, a header first; json: the "
+                 "trace document (as bake --trace writes it); sarif: diagnostics only. With "
+                 "tsv and json, diagnostics go as text on stderr.",
+                 formats=("text", "tsv", "json", "sarif"))
 def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str, float], ...],
              events_file: Path | None, max_duration: float, **common: Any) -> None:
     """Print the timeline bake would produce, without writing glTF."""
@@ -435,28 +438,35 @@ def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str
 
             click.echo(trace_bytes(timeline, 30.0, __version__, sink.redact).decode("utf-8"),
                        nl=False)
-        elif report.format == "text":
+        elif report.format in ("text", "tsv"):
             _print_timeline(timeline, report, sink.redact)
-    # json mode prints the trace on stdout, so diagnostics go as text on stderr
-    _run(Report(**{**report.__dict__, "format": "text"}) if report.format == "json" else report,
-         body)
+    # json and tsv print the timeline on stdout, so diagnostics go as text on stderr
+    _run(Report(**{**report.__dict__, "format": "text"}) if report.format in ("json", "tsv")
+         else report, body)
 
 
 def _print_timeline(timeline: Any, report: Report, secrets: set[str]) -> None:
+    """A rich table on a terminal (long cells wrap); elsewhere one line per event, so
+    that grep and files keep every event whole; tsv when asked."""
+    from mpmlc.diagnostics.core import mask_all
+    from mpmlc.timeline.table import COLUMNS, plain, timeline_rows, tsv
+
+    rows = timeline_rows(mask_all(timeline.trace_json(), secrets))
+    title = f"timeline: {timeline.duration:.2f} s"
+    if report.format == "tsv":
+        click.echo(tsv(rows), nl=False)
+        return
+    if not sys.stdout.isatty():
+        click.echo(plain(rows, title), nl=False)
+        return
     from rich.console import Console
     from rich.table import Table
 
-    from mpmlc.diagnostics.core import mask_all
-
-    table = Table(title=f"timeline: {timeline.duration:.2f} s")
-    for column in ("time", "entity", "task", "action", "event", "detail"):
+    table = Table(title=title)
+    for column in COLUMNS:
         table.add_column(column, justify="right" if column == "time" else "left")
-    for row in mask_all(timeline.trace_json(), secrets):
-        detail = ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
-                           for k, v in row.items()
-                           if k not in ("time", "entity", "task", "action", "event"))
-        table.add_row(f"{row['time']:.3f}", row["entity"], row["task"] or "",
-                      row["action"] or "", row["event"], detail)
+    for row in rows:
+        table.add_row(*row)
     Console(no_color=not report.color, width=160).print(table)
 
 

@@ -54,3 +54,77 @@ def test_the_trace_shows_the_adverbs_a_gesture_starts_with() -> None:
     assert abs(beats[1]["adverb:volume"] - (8 * 0.9 + 1)) < 1e-9
     show_size = next(e for e in json.loads(result.stdout)["events"] if "adverb:size" in e)
     assert show_size["adverb:size"] == 0.9  # the literal argument
+
+
+LONG_SPEECH = ("This sentence is long enough that a table of 160 columns has to wrap its "
+               "cell onto continuation rows, and grep would lose the end of it.")
+
+
+def _long_document(tmp_path: Path) -> Path:
+    path = tmp_path / "long.mpml"
+    path.write_text('<?xml version="1.0" encoding="UTF-8"?>\n<MPML3D version="1.0">\n'
+                    '  <Head><Scene name="s"><Entity type="human" name="yuki" '
+                    'resourcePath="girl"/></Scene></Head>\n'
+                    '  <Body startImmediately="t"><Task name="t" priority="0">\n'
+                    f'    <Action>yuki.speak("{LONG_SPEECH}")</Action>\n'
+                    '  </Task></Body>\n</MPML3D>\n', encoding="utf-8")
+    return path
+
+
+def test_off_a_terminal_every_event_is_one_whole_line(tmp_path: Path) -> None:
+    """issue 19: piped into grep, the table's wrapped cells lost their ends."""
+    import subprocess
+    import sys
+
+    path = _long_document(tmp_path)
+    mpmlc = str(Path(sys.executable).parent / "mpmlc")
+    done = subprocess.run([mpmlc, "simulate", str(path)], check=False, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    trace = json.loads(subprocess.run([mpmlc, "simulate", str(path), "--format", "json"],
+                                      check=True, capture_output=True, text=True,
+                                      timeout=60).stdout)
+    lines = done.stdout.splitlines()
+    assert lines[0] == f"timeline: {trace['duration']:.2f} s"
+    assert lines[1].split() == ["time", "entity", "task", "action", "event", "detail"]
+    assert len(lines) == 2 + len(trace["events"])  # one line per event, no continuation
+    speak = [line for line in lines if f"text={LONG_SPEECH}, words=" in line]
+    assert len(speak) == 1 and "  speak  " in speak[0]
+    for line, event in zip(lines[2:], trace["events"]):
+        assert line.split()[0] == f"{event['time']:.3f}" and event["event"] in line.split()
+    tsv = subprocess.run([mpmlc, "simulate", str(path), "--format", "tsv"], check=True,
+                         capture_output=True, text=True, timeout=60).stdout.splitlines()
+    assert tsv[0] == "time\tentity\ttask\taction\tevent\tdetail"
+    cells = [row.split("\t") for row in tsv[1:]]
+    assert all(len(c) == 6 for c in cells) and len(cells) == len(trace["events"])
+    assert [c[4] for c in cells] == [e["event"] for e in trace["events"]]
+
+
+def test_on_a_terminal_it_is_the_table(tmp_path: Path) -> None:
+    import os
+    import pty
+    import subprocess
+    import sys
+
+    path = _long_document(tmp_path)
+    leader, follower = pty.openpty()
+    process = subprocess.Popen([str(Path(sys.executable).parent / "mpmlc"), "simulate",
+                                str(path), "--no-color"], stdout=follower,
+                               stderr=subprocess.DEVNULL)
+    os.close(follower)
+    output = b""
+    while True:
+        try:
+            chunk = os.read(leader, 65536)
+        except OSError:  # the terminal closed: the child is done
+            break
+        if not chunk:
+            break
+        output += chunk
+    os.close(leader)
+    assert process.wait(timeout=60) == 0
+    import re
+
+    text = re.sub(r"\x1b\[[0-9;]*m", "", output.decode("utf-8"))  # rich's styles
+    assert "┏" in text and "┃ action" in text  # rich's box
+    assert f"text={LONG_SPEECH}" not in text  # its long cells wrap on a terminal
