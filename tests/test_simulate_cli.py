@@ -128,3 +128,25 @@ def test_on_a_terminal_it_is_the_table(tmp_path: Path) -> None:
     text = re.sub(r"\x1b\[[0-9;]*m", "", output.decode("utf-8"))  # rich's styles
     assert "┏" in text and "┃ action" in text  # rich's box
     assert f"text={LONG_SPEECH}" not in text  # its long cells wrap on a terminal
+
+
+def test_an_outside_event_after_the_end_is_a_warning() -> None:
+    """issue 19: `--event user_waves@500` on an 11 s presentation stretched it to 503 s
+    without a word."""
+    sample = str(SAMPLES / "interruption.mpml")
+    runner = CliRunner()
+    alone = json.loads(runner.invoke(main, ["simulate", sample, "--format", "json"]).stdout)
+    late = runner.invoke(main, ["simulate", sample, "--event", "user_waves@500", "--no-color",
+                                "--format", "json"])
+    assert late.exit_code == 0
+    assert json.loads(late.stdout)["duration"] > 500
+    end = alone["duration"]
+    assert (f"mpmlc: warning[T309]: outside event 'user_waves@500' comes after everything "
+            f"has ended (at {end:.3f} s): the presentation waits {500 - end:.3f} s for it"
+            in late.stderr)
+    strict = runner.invoke(main, ["simulate", sample, "--event", "user_waves@500", "--strict",
+                                  "--no-color"])
+    assert strict.exit_code == 1
+    inside = runner.invoke(main, ["simulate", sample, "--event", f"user_waves@{end - 0.2:.3f}",
+                                  "--no-color"])
+    assert inside.exit_code == 0 and "T309" not in inside.stderr

@@ -74,6 +74,7 @@ _TABLE: tuple[tuple[str, str, str, str], ...] = (
     ("T306", "vital-delay", "note", "an interruption delayed by a vital phase"),
     ("T307", "skipped-verb", "warning", "an action with an unknown verb, skipped"),
     ("T308", "sync-point-cut", "note", "an action synced to a word that an interruption cut from its speech, skipped"),
+    ("T309", "event-after-end", "warning", "an outside event that comes after everything has ended (the presentation waits for it)"),
     # --- LPxxx: motion libraries (spec/library.md) ---------------------------------------
     ("LP001", "library-schema", "error", "the library file is not valid against schema/motion-library.xsd"),
     ("LP002", "footage-unreadable", "error", "a footage file is missing, unreadable, not glTF/BVH, or lacks the named animation"),

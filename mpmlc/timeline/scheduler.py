@@ -301,11 +301,13 @@ class Scheduler:
                 self.failed = True
                 break
             self.now = t
-            last = max(last, t)
+            ended, last = last, max(last, t)
             if body is not None and tb <= tq:
                 body.process()
             else:
                 _, _, kind, payload, token = heapq.heappop(self.queue)
+                if kind == "fire" and payload[1] == "outside" and t > ended and self._idle():
+                    self._late_event(payload[0], t, ended)
                 self.handle(t, kind, payload, token)
             guard = 0
             while self.dirty and not self.failed and guard < 10_000:
@@ -324,6 +326,19 @@ class Scheduler:
             last = max(last, c.end)
         self._check_alignments()
         return last
+
+    def _idle(self) -> bool:
+        """Nothing left but outside events: every task done, every body at rest."""
+        return (all(r.state == "done" for r in self.active)
+                and all(b.next_time() == math.inf for b in self.bodies.values())
+                and all(k == "fire" and p[1] == "outside" for _, _, k, p, _ in self.queue))
+
+    def _late_event(self, name: str, t: float, ended: float) -> None:
+        """T309: an outside event after everything has ended stretches the presentation."""
+        self.sink.warning("T309", f"outside event '{name}@{t:g}' comes after everything "
+                          f"has ended (at {ended:.3f} s): the presentation waits "
+                          f"{t - ended:.3f} s for it", hint="--event times are seconds from "
+                          "the start; fire it earlier, or check the number")
 
     def handle(self, t: float, kind: str, payload: Any, token: int) -> None:
         if kind == "activate":

@@ -273,7 +273,8 @@ def test_aligned_gesture_never_begins_before_its_task() -> None:
              on=("p",))], ("idle",), ("p",))
     tl, sink = build(doc, (("p", 2.0),))
     assert tl is not None
-    assert [d.code for d in sink.diagnostics] == ["T303"]
+    # T309: the event comes at 2.0 s, after the idle task ended everything at 0.5 s
+    assert [d.code for d in sink.diagnostics] == ["T309", "T303"]
     begin = next(e.time for e in tl.events if e.event == "start" and e.action == "b")
     assert begin == 2.0
     missed = next(e for e in tl.events if e.event == "align-missed")
