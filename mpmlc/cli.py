@@ -69,6 +69,22 @@ def _report_options(func: F | None = None, *,
     return func
 
 
+def _complete_mpml(ctx: click.Context, param: click.Parameter, incomplete: str) -> list[Any]:
+    """Tab completion of documents: the .mpml files that match, and folders to go into
+    (the shell completes those), not every file (.glb, .json, .vtt lie beside them)."""
+    from click.shell_completion import CompletionItem
+
+    folder, _, stem = incomplete.rpartition("/")
+    try:
+        entries = sorted(Path(folder or ".").iterdir())
+    except OSError:
+        entries = []
+    prefix = f"{folder}/" if folder else ""
+    documents = [CompletionItem(prefix + p.name) for p in entries
+                 if p.name.startswith(stem) and p.suffix.lower() == ".mpml" and p.is_file()]
+    return [CompletionItem(incomplete, type="dir"), *documents]  # dir first: bash resets
+
+
 def _resource_option(func: F) -> F:
     return click.option(
         "--resources", "resource_dirs", multiple=True,
@@ -188,7 +204,8 @@ def main() -> None:
 
 
 @main.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path),
+                shell_complete=_complete_mpml)
 @_resource_option
 @click.option("--fix-typography", is_flag=True,
               help="Rewrite typographic quotes and dashes to ASCII in place (atomically).")
@@ -282,8 +299,8 @@ def _timeline_flags(func: F) -> F:
 
 
 @main.command()
-@click.argument("files", nargs=-1, required=True,
-                type=click.Path(path_type=Path))
+@click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path),
+                shell_complete=_complete_mpml)
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
               help="The glTF to write: .glb (binary) or .gltf (embedded buffer); one FILE.")
 @click.option("--out-dir", type=click.Path(file_okay=False, path_type=Path),
@@ -410,7 +427,7 @@ class _progress:
 
 
 @main.command()
-@click.argument("file", type=click.Path(path_type=Path))
+@click.argument("file", type=click.Path(path_type=Path), shell_complete=_complete_mpml)
 @_resource_option
 @_timeline_flags
 @_report_options(format_help="text: the timeline as a table on a terminal, else one "
