@@ -22,7 +22,7 @@ from multiprocessing.context import BaseContext
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mpmlc.diagnostics import Diagnostic, Severity, Sink
+from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span
 from mpmlc.diagnostics.core import mask
 from mpmlc.pipeline import BakeOptions, FrontOptions
 
@@ -218,6 +218,41 @@ def validate_many(paths: Sequence[Path], front: FrontOptions, strict: bool,
 def bake_many(paths: Sequence[Path], front: FrontOptions, options: BakeOptions,
               out_dir: Path | None, strict: bool, jobs: int) -> list[Outcome]:
     return run(partial(bake_chunk, front, options, out_dir, strict), paths, jobs)
+
+
+def usage_problem(paths: Sequence[Path], output: Path | None, out_dir: Path | None,
+                  one_file_outputs: bool) -> str | None:
+    """Why a `bake FILE... --out-dir DIR` command line cannot run (exit 2), or None."""
+    if out_dir is None or output is not None:
+        return "many FILEs are baked with --out-dir DIR (not -o)"
+    if one_file_outputs:
+        return "--trace and --captions name one file: bake the documents that need them " \
+               "one at a time"
+    for first, second in clashes(paths, out_dir):
+        return f"{first} and {second} would both write {output_for(second, out_dir)}"
+    return None
+
+
+def make_out_dir(out_dir: Path, sink: Sink) -> None:
+    """The output folder, made if missing; G500 when it cannot be."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        sink.error("G500", f"cannot make the output folder: {exc.strerror or exc}",
+                   Span(str(out_dir)))
+
+
+def summary_line(outcomes: Sequence[Outcome], out_dir: Path) -> str:
+    """The last line of a batch bake.
+
+    >>> summary_line([Outcome(Path("a.mpml"), 0, ()), Outcome(Path("b.mpml"), 1, ())],
+    ...              Path("out"))
+    'baked 1 of 2 documents into out; 1 failed'
+    """
+    failed = sum(1 for o in outcomes if o.status)
+    return (f"baked {len(outcomes) - failed} of {len(outcomes)} document"
+            f"{'s' * (len(outcomes) != 1)} into {out_dir}" + (f"; {failed} failed" if failed
+                                                              else ""))
 
 
 def worst(outcomes: Sequence[Outcome]) -> int:

@@ -74,14 +74,9 @@ def _complete_mpml(ctx: click.Context, param: click.Parameter, incomplete: str) 
     (the shell completes those), not every file (.glb, .json, .vtt lie beside them)."""
     from click.shell_completion import CompletionItem
 
-    folder, _, stem = incomplete.rpartition("/")
-    try:
-        entries = sorted(Path(folder or ".").iterdir())
-    except OSError:
-        entries = []
-    prefix = f"{folder}/" if folder else ""
-    documents = [CompletionItem(prefix + p.name) for p in entries
-                 if p.name.startswith(stem) and p.suffix.lower() == ".mpml" and p.is_file()]
+    from mpmlc.paths import documents_matching
+
+    documents = [CompletionItem(name) for name in documents_matching(incomplete)]
     return [CompletionItem(incomplete, type="dir"), *documents]  # dir first: bash resets
 
 
@@ -360,29 +355,21 @@ def _bake_many(files: tuple[Path, ...], output: Path | None, out_dir: Path | Non
                timeline: Callable[[Sink], Any], options: Callable[[Any], Any],
                front: Any) -> NoReturn:
     """bake FILE... --out-dir DIR: one line per failure, a summary, the worst status."""
-    from mpmlc.batch import bake_many, clashes, default_jobs, failure_line, worst
+    from mpmlc import batch
 
-    if out_dir is None or output is not None:
-        raise click.UsageError("many FILEs are baked with --out-dir DIR (not -o)")
-    if trace is not None or captions is not None:
-        raise click.UsageError("--trace and --captions name one file: bake the documents "
-                               "that need them one at a time")
-    for first, second in clashes(files, out_dir):
-        raise click.UsageError(f"{first} and {second} would both write "
-                               f"{out_dir / (second.stem + '.glb')}")
+    problem = batch.usage_problem(files, output, out_dir, trace is not None or
+                                  captions is not None)
+    if problem is not None or out_dir is None:
+        raise click.UsageError(problem or "")
     sink = Sink()
     timeline_options = timeline(sink)
     if not sink.has_errors:
-        try:
-            out_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            sink.error("G500", f"cannot make the output folder: {exc.strerror or exc}",
-                       Span(str(out_dir)))
+        batch.make_out_dir(out_dir, sink)
     if sink.has_errors:
         sys.exit(_emit(report, sink))
     try:
-        outcomes = bake_many(files, front, options(timeline_options), out_dir, report.strict,
-                             jobs or default_jobs())
+        outcomes = batch.bake_many(files, front, options(timeline_options), out_dir,
+                                   report.strict, jobs or batch.default_jobs())
     except KeyboardInterrupt:
         click.echo("mpmlc: interrupted", err=True)
         sys.exit(130)
@@ -394,14 +381,11 @@ def _bake_many(files: tuple[Path, ...], output: Path | None, out_dir: Path | Non
     else:
         for outcome in outcomes:
             if outcome.status:
-                click.echo(failure_line(outcome), err=True)
-    failed = sum(1 for o in outcomes if o.status)
+                click.echo(batch.failure_line(outcome), err=True)
     if not report.quiet and report.format == "text":
-        click.echo(f"baked {len(outcomes) - failed} of {len(outcomes)} document"
-                   f"{'s' * (len(outcomes) != 1)} into {out_dir}"
-                   + (f"; {failed} failed" if failed else ""), err=True)
+        click.echo(batch.summary_line(outcomes, out_dir), err=True)
     _report_crashes(outcomes, report)
-    sys.exit(worst(outcomes))
+    sys.exit(batch.worst(outcomes))
 
 
 class _progress:

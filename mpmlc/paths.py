@@ -31,3 +31,15 @@ def schema_path(name: str = "mpml3d") -> Path:
 def bundled_resources() -> Path:
     """The folder of the resources bundled with mpmlc (the character `girl`, ...)."""
     return _PACKAGE / "resources"
+
+
+def documents_matching(incomplete: str) -> list[str]:
+    """The .mpml files whose path starts with `incomplete` (for tab completion)."""
+    folder, _, stem = incomplete.rpartition("/")
+    try:
+        entries = sorted(Path(folder or ".").iterdir())
+    except OSError:
+        return []
+    prefix = f"{folder}/" if folder else ""
+    return [prefix + p.name for p in entries
+            if p.name.startswith(stem) and p.suffix.lower() == ".mpml" and p.is_file()]
