@@ -16,7 +16,8 @@ import numpy as np
 from mpmlc.diagnostics import Sink, Span
 from mpmlc.motion import quat, sampling
 
-DENSE_HZ = 120.0  # an irregular glTF key grid is resampled at this rate for inspection
+DENSE_HZ = 120.0  # an irregular or sparse glTF key grid is resampled at this rate
+SPARSE_HZ = 30.0  # keys further apart than this (on average) are sparse
 
 
 @dataclass(frozen=True)
@@ -117,7 +118,8 @@ def _gltf(path: Path, animation: str | None, sink: Sink, span: Span) -> Source |
     root_name = next((n for n in footage.translations if n in roots), None)
     times, rotations = footage.times, footage.rotations
     root = footage.translations.get(root_name) if root_name else None
-    if times.size > 1 and np.ptp(np.diff(times)) > 1e-6:  # irregular keys: a regular grid
+    steps = np.diff(times)
+    if steps.size and (np.ptp(steps) > 1e-6 or float(np.mean(steps)) > 1.0 / SPARSE_HZ):
         grid = times[0] + np.arange(int(np.floor(footage.duration * DENSE_HZ)) + 1) / DENSE_HZ
         rotations = sampling.sample_rotations(times, rotations, grid)
         root = sampling.sample_translations(times, root, grid) if root is not None else None

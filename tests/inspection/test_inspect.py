@@ -221,3 +221,18 @@ def test_library_md_walkthrough_shows_what_inspect_prints(tmp_path: Path) -> Non
     assert done.stdout == shown
     assert (tmp_path / "wave.svg").read_bytes() == \
         (ROOT / "docs" / "images" / "inspect" / "141_16_wave.svg").read_bytes()
+
+
+@needs_real
+def test_a_sparse_gltf_animation_is_resampled() -> None:
+    """RiggedFigure.gltf keys every joint at 0 and 1.25 s only: inspect resamples at 120 Hz
+    (151 frames) and lists the skin's joints that the animation turns."""
+    path = REAL.parent / "gltf" / "RiggedFigure.gltf"
+    gltf = json.loads(path.read_text())
+    turned = {c["target"]["node"] for c in gltf["animations"][0]["channels"]
+              if c["target"]["path"] == "rotation"}
+    names = [gltf["nodes"][j]["name"] for j in gltf["skins"][0]["joints"] if j in turned]
+    doc = inspect_json(str(path))
+    assert doc["frames"] == 151 and doc["keys"] == 2
+    assert doc["fps"] == pytest.approx(120.0) and doc["duration"] == pytest.approx(1.25)
+    assert sorted(j["name"] for j in doc["joints"]) == sorted(names)
