@@ -22,11 +22,12 @@ from multiprocessing.context import BaseContext
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span
+from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span, codes
 from mpmlc.diagnostics.core import mask
-from mpmlc.pipeline import BakeOptions, FrontOptions
+from mpmlc.front.options import FrontOptions
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # bake's options import numpy, which validate must not load
+    from mpmlc.bake.options import BakeOptions
     from mpmlc.library.types import Library
 
 
@@ -80,7 +81,7 @@ def _outcome(path: Path, body: Callable[[Sink], None], strict: bool) -> Outcome:
     sink = Sink()
     try:
         body(sink)
-    except Exception:  # noqa: BLE001 (a bug in mpmlc: reported for this document, the others go on)
+    except Exception:  # a bug in mpmlc: reported for this document, the others go on
         return Outcome(path, 3, tuple(sink.diagnostics), frozenset(sink.redact),
                        traceback.format_exc())
     failed = sink.has_errors or (strict and bool(sink.warnings))
@@ -153,10 +154,10 @@ def bake_chunk(front: FrontOptions, options: BakeOptions, out_dir: Path | None, 
 
 
 def _worker_init() -> None:
-    """SIGTERM unwinds a worker like Ctrl-C, so its atomic writer removes its temporary
+    """SIGTERM unwinds a worker (SystemExit), so its atomic writer removes its temporary
     files (the worker may come from a fork server and not inherit the CLI's handler)."""
     def handler(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
+        raise SystemExit(128 + signum)  # quietly, even when idle between documents
     signal.signal(signal.SIGTERM, handler)
 
 
@@ -238,8 +239,8 @@ def make_out_dir(out_dir: Path, sink: Sink) -> None:
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        sink.error("G500", f"cannot make the output folder: {exc.strerror or exc}",
-                   Span(str(out_dir)))
+        sink.error(codes.OUTPUT_UNWRITABLE,
+                   f"cannot make the output folder: {exc.strerror or exc}", Span(str(out_dir)))
 
 
 def summary_line(outcomes: Sequence[Outcome], out_dir: Path) -> str:

@@ -14,15 +14,20 @@ import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn, TypeVar
+from typing import Any, NoReturn, TypeVar, overload
 
 import click
 
 from mpmlc import __version__
-from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span
-from mpmlc.diagnostics.codes import ALWAYS_SHOWN
-from mpmlc.diagnostics.render import (SourceCache, plain, render_json, render_sarif,
-                                      render_text, summary)
+from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span, codes
+from mpmlc.diagnostics.render import (
+    SourceCache,
+    plain,
+    render_json,
+    render_sarif,
+    render_text,
+    summary,
+)
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -43,6 +48,11 @@ class Report:
     debug: bool = False
 
 
+@overload
+def _report_options(func: F) -> F: ...
+@overload
+def _report_options(func: None = None, *, format_help: str = ...,
+                    formats: tuple[str, ...] = ...) -> Callable[[F], F]: ...
 def _report_options(func: F | None = None, *,
                     format_help: str = "How to print diagnostics.",
                     formats: tuple[str, ...] = ("text", "json", "sarif")) -> Any:
@@ -116,7 +126,7 @@ def _visible(report: Report, diagnostics: Sequence[Diagnostic]) -> list[Diagnost
     shown = [d for d in diagnostics
              if d.severity is Severity.ERROR
              or (d.severity is Severity.WARNING and not report.quiet)
-             or (d.severity is Severity.NOTE and (report.verbose or d.code in ALWAYS_SHOWN)
+             or (d.severity is Severity.NOTE and (report.verbose or d.code in codes.ALWAYS_SHOWN)
                  and not report.quiet)]
     if report.max_errors:
         limited, errors = [], 0
@@ -210,7 +220,7 @@ def validate(files: tuple[Path, ...], resource_dirs: tuple[Path, ...], fix_typog
              jobs: int | None, **common: Any) -> None:
     """Check MPML3D documents: XML, schema, names, calls, bindings, resources."""
     from mpmlc.batch import default_jobs, validate_many
-    from mpmlc.pipeline import FrontOptions
+    from mpmlc.front.options import FrontOptions
 
     report = _make_report(**common)
     options = FrontOptions(tuple(resource_dirs), fix_typography)
@@ -257,7 +267,7 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
-        sink.error("T304", f"cannot read the events file: {exc.__class__.__name__}",
+        sink.error(codes.BAD_EVENT, f"cannot read the events file: {exc.__class__.__name__}",
                    Span(str(path)))
         return ()
     events = []
@@ -267,7 +277,8 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
             continue
         parsed = _parse_event(text)
         if parsed is None:
-            sink.error("T304", f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
+            sink.error(codes.BAD_EVENT,
+                       f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
                        len(line)), hint="for example: user_waves@12.5")
         else:
             events.append(parsed)
@@ -276,7 +287,7 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
 
 def _timeline_options(event: tuple[tuple[str, float], ...], events_file: Path | None,
                       max_duration: float, sink: Sink) -> Any:
-    from mpmlc.pipeline import TimelineOptions
+    from mpmlc.timeline.options import TimelineOptions
 
     events = tuple(event) + _read_events_file(events_file, sink)
     return TimelineOptions(tuple(sorted(events, key=lambda e: e[1])), max_duration)
@@ -286,8 +297,9 @@ def _timeline_flags(func: F) -> F:
     func = click.option("--max-duration", type=click.FloatRange(min=0.1, max=86400.0),
                         default=3600.0, show_default=True,
                         help="Refuse a timeline longer than this many seconds.")(func)
-    func = click.option("--events", "events_file", type=click.Path(dir_okay=False,
-                        path_type=Path), help="A file of outside events, NAME@SECONDS a line.")(func)
+    func = click.option("--events", "events_file",
+                        type=click.Path(dir_okay=False, path_type=Path),
+                        help="A file of outside events, NAME@SECONDS a line.")(func)
     func = click.option("--event", multiple=True, callback=_event_option, metavar="NAME@SECONDS",
                         help="Fire a perception from outside: NAME@SECONDS (repeatable).")(func)
     return func
@@ -323,7 +335,9 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
     """Compile presentations into glTF 2.0 animations (.glb or .gltf).
 
     One FILE with -o OUT; or many with --out-dir DIR, --jobs at a time."""
-    from mpmlc.pipeline import BakeOptions, FrontOptions, bake as run_bake
+    from mpmlc.bake.options import BakeOptions
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import bake as run_bake
 
     report = _make_report(**common)
     _terminate_as_interrupt()
@@ -340,6 +354,7 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
     file = files[0]
 
     def body(sink: Sink) -> None:
+        _terminate_as_interrupt()  # inside _run, so a signal right after it is handled
         timeline = _timeline_options(event, events_file, max_duration, sink)
         if sink.has_errors:
             return
@@ -373,6 +388,12 @@ def _bake_many(files: tuple[Path, ...], output: Path | None, out_dir: Path | Non
     except KeyboardInterrupt:
         click.echo("mpmlc: interrupted", err=True)
         sys.exit(130)
+    except Exception:  # the pool itself broke: a bug in mpmlc, as _run reports one
+        if report.debug:
+            traceback.print_exc()
+        click.echo("mpmlc: internal error in the batch; run again with --debug to see the "
+                   "traceback", err=True)
+        sys.exit(3)
     if report.format != "text" or report.verbose:
         for outcome in outcomes:
             sink.diagnostics.extend(outcome.diagnostics)
@@ -422,7 +443,8 @@ class _progress:
 def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str, float], ...],
              events_file: Path | None, max_duration: float, **common: Any) -> None:
     """Print the timeline bake would produce, without writing glTF."""
-    from mpmlc.pipeline import FrontOptions, simulate as run_simulate
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import simulate as run_simulate
 
     report = _make_report(**common)
 
@@ -437,16 +459,16 @@ def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str
             # the same document `bake --trace` writes, at bake's default frame rate
             from mpmlc.bake.trace import trace_bytes
 
-            click.echo(trace_bytes(timeline, 30.0, __version__, sink.redact).decode("utf-8"),
+            click.echo(trace_bytes(timeline, 30.0, __version__, timeline.secrets).decode("utf-8"),
                        nl=False)
         elif report.format in ("text", "tsv"):
-            _print_timeline(timeline, report, sink.redact)
+            _print_timeline(timeline, report, timeline.secrets)
     # json and tsv print the timeline on stdout, so diagnostics go as text on stderr
     _run(Report(**{**report.__dict__, "format": "text"}) if report.format in ("json", "tsv")
          else report, body)
 
 
-def _print_timeline(timeline: Any, report: Report, secrets: set[str]) -> None:
+def _print_timeline(timeline: Any, report: Report, secrets: frozenset[str]) -> None:
     """A rich table on a terminal (long cells wrap); elsewhere one line per event, so
     that grep and files keep every event whole; tsv when asked."""
     from mpmlc.diagnostics.core import mask_all
@@ -489,7 +511,8 @@ def describe(library: str, **common: Any) -> None:
     """List a motion library's gestures: adverbs, phases, flags, durations (gestures.md).
 
     LIB is a library.xml, a folder holding one, or a bundled character (`girl`)."""
-    from mpmlc.describe import describe as run_describe, library_argument
+    from mpmlc.describe import describe as run_describe
+    from mpmlc.describe import library_argument
 
     def body(sink: Sink) -> None:
         text = run_describe(library_argument(library), sink)

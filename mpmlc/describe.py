@@ -88,7 +88,7 @@ def describe_motion(motion: MotionDecl, picture: Picture | None = None) -> list[
         spans = " | ".join(f"{_number(b - a)} s" for a, b in pairwise(times))
         position = " ".join(_number(p) for p in sample.position) or "-"
         lines.append(f"| `{sample.name}` | {position} | {spans} | {_number(_duration(sample))} s |")
-    return lines + [""]
+    return [*lines, ""]
 
 
 def _count(n: int, noun: str) -> str:

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # bash and mpmlc processes
+
 MPMLC = Path(sys.executable).parent / "mpmlc"
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from mpmlc.cli import main
@@ -71,6 +72,7 @@ def _long_document(tmp_path: Path) -> Path:
     return path
 
 
+@pytest.mark.slow  # real processes
 def test_off_a_terminal_every_event_is_one_whole_line(tmp_path: Path) -> None:
     """issue 19: piped into grep, the table's wrapped cells lost their ends."""
     import subprocess
@@ -100,6 +102,7 @@ def test_off_a_terminal_every_event_is_one_whole_line(tmp_path: Path) -> None:
     assert [c[4] for c in cells] == [e["event"] for e in trace["events"]]
 
 
+@pytest.mark.slow  # real processes
 def test_on_a_terminal_it_is_the_table(tmp_path: Path) -> None:
     import os
     import pty

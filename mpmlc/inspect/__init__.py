@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 
 
 @dataclass(frozen=True)
@@ -43,7 +43,7 @@ def _select(names: tuple[str, ...], root: str | None, patterns: tuple[str, ...],
         return chosen or list(range(len(names)))
     chosen = [i for i, n in enumerate(names) if any(fnmatch.fnmatchcase(n, p) for p in patterns)]
     if not chosen:
-        sink.error("G503", f"--joints {','.join(patterns)} matches none of the "
+        sink.error(codes.BAD_OPTION, f"--joints {','.join(patterns)} matches none of the "
                    f"{len(names)} animated joints", span,
                    hint="joints: " + ", ".join(names[:40]) + (" ..." * (len(names) > 40)))
         return None
@@ -161,14 +161,16 @@ def _short(seconds: float) -> str:
 
 def write_plot(path: Path, result: Inspection, sink: Sink) -> bool:
     """Write the SVG atomically; G500 when it cannot be written."""
-    from mpmlc.bake.atomic import write_all
+    from mpmlc.atomic import write_all
 
     if path.suffix.lower() != ".svg":
-        sink.error("G501", f"'{path}': the plot is written as SVG; name it .svg", Span(str(path)))
+        sink.error(codes.BAD_OUTPUT_NAME, f"'{path}': the plot is written as SVG; name it .svg",
+                   Span(str(path)))
         return False
     try:
         write_all([(path, result.svg.encode("utf-8"))])
     except OSError as exc:
-        sink.error("G500", f"cannot write the plot: {exc.strerror or exc}", Span(str(path)))
+        sink.error(codes.OUTPUT_UNWRITABLE, f"cannot write the plot: {exc.strerror or exc}",
+                   Span(str(path)))
         return False
     return True

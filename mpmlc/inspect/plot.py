@@ -60,7 +60,8 @@ def terminal_plot(curves: Curves, width: int = WIDTH) -> list[str]:
     for s in curves.suggestions:
         marks[int(cols[s.frame])] = "^"
     end = f"{t[-1]:.2f} s"
-    return [f"distance |{sparkline(curves.distance, t, width)}| max {curves.distance.max():.0f} deg",
+    distance = sparkline(curves.distance, t, width)
+    return [f"distance |{distance}| max {curves.distance.max():.0f} deg",
             f"speed    |{sparkline(curves.speed, t, width)}| max {curves.speed.max():.0f} deg/s",
             f"rest     |{''.join(rest)}|",
             f"bounds   |{''.join(marks)}|",

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.motion import quat, sampling
 
 DENSE_HZ = 120.0  # an irregular or sparse glTF key grid is resampled at this rate
@@ -57,7 +57,8 @@ def read_source(path: Path, animation: str | None, scale: float, sink: Sink) -> 
         return _bvh(path, scale, sink, span)
     if path.suffix.lower() in (".gltf", ".glb"):
         return _gltf(path, animation, sink, span)
-    sink.error("LP002", f"{path.name}: not a footage file (.bvh, .gltf or .glb)", span,
+    sink.error(codes.FOOTAGE_UNREADABLE, f"{path.name}: not a footage file (.bvh, .gltf or .glb)",
+               span,
                hint="inspect reads BVH motion capture and glTF animations")
     return None
 
@@ -112,7 +113,8 @@ def _gltf(path: Path, animation: str | None, sink: Sink, span: Span) -> Source |
                 parents.append(node_name(gf, parent))
             rest.append(q)
     except GltfError as exc:
-        sink.error("LP002", f"{footage.label}: {exc}", span, hint="re-export the glTF")
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{footage.label}: {exc}", span,
+                   hint="re-export the glTF")
         return None
     roots = [n for n, p in zip(footage.names, parents) if p is None]
     root_name = next((n for n in footage.translations if n in roots), None)

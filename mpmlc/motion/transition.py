@@ -25,7 +25,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mpmlc.motion import quat
-from mpmlc.motion._ufunc import clip
 from mpmlc.motion.bezier import (
     bezier_points_at,
     bezier_rotations_at,
@@ -35,7 +34,6 @@ from mpmlc.motion.bezier import (
 
 Array = NDArray[np.float64]
 
-JUNCTION_STEP = 1.0 / 240.0  # h of the central differences (motion.md section 4)
 MIN_DURATION = 0.1
 MAX_DURATION = 2.0
 # Smallest f_i = dur_i / dur_max: a DOF whose eq. 5 duration is 0 (no movement, or a
@@ -114,11 +112,10 @@ class TransitionPlan:
     duration: ``dur_max`` clamped to [0.1, 2.0] s; fractions (J+1,): ``f_i`` in
     [MIN_FRACTION, 1]; head_fractions / tail_fractions (J+1,): the ``f_i`` used by tr0 /
     tr1, lowered where a fast junction would put its tangent control point more than
-    MAX_TANGENT_ANGLE away (rotations only); end_rotations (J, 4): ``C_E`` in the hemisphere of ``C_S``;
+    MAX_TANGENT_ANGLE away (rotations only); end_rotations (J, 4): ``C_E`` in the
+    hemisphere of ``C_S``;
     head_rotations / tail_rotations (4, J, 4): controls of ``F`` / ``G``;
-    head_translation / tail_translation (4, 3): the same for the root;
-    bezier_rotations (4, J, 4) / bezier_translation (4, 3): the plain per-DOF Bezier
-    rebuilt with ``T = dur_max`` (reported, not played).
+    head_translation / tail_translation (4, 3): the same for the root.
     """
 
     start: Junction
@@ -133,8 +130,6 @@ class TransitionPlan:
     tail_rotations: np.ndarray
     head_translation: np.ndarray
     tail_translation: np.ndarray
-    bezier_rotations: np.ndarray
-    bezier_translation: np.ndarray
 
 
 def _perimeter_rotations(b: tuple[Array, ...]) -> Array:
@@ -221,8 +216,6 @@ def plan_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: 
         tail_rotations=tail_r,
         head_translation=head_t,
         tail_translation=tail_t,
-        bezier_rotations=np.stack(hermite_controls_rotations(q_s, w_s, q_e, w_e, dur_max)),
-        bezier_translation=np.stack(hermite_controls_points(p_s, v_s, p_e, v_e, dur_max)),
     )
 
 
@@ -277,13 +270,13 @@ def evaluate_transitions(plans: Sequence[TransitionPlan], owner: ArrayLike,
     q_e = np.stack([p.end_rotations for p in plans])[owner]  # (Q, J, 4)
     head_r = np.stack([p.head_rotations for p in plans])  # (P, 4, J, 4)
     tail_r = np.stack([p.tail_rotations for p in plans])
-    u = clip(t, 0.0, duration) / duration  # (Q,)
+    u = np.clip(t, 0.0, duration) / duration  # (Q,)
 
     # rotations, (Q, J)
     uq = u[:, None]
     line = quat.slerp(q_s, q_e, np.broadcast_to(uq, f0.shape))
-    s0 = clip(uq / f0, 0.0, 1.0)
-    s1 = clip((uq - (1.0 - f1)) / f1, 0.0, 1.0)
+    s0 = np.clip(uq / f0, 0.0, 1.0)
+    s1 = np.clip((uq - (1.0 - f1)) / f1, 0.0, 1.0)
     # Signs are kept as built (every control point is in the hemisphere chain of C_S), so
     # each curve is a continuous path of 4-vectors and the blend below never flips: a
     # shortest-path slerp would pop where tr0 and tr1 are more than 90 degrees apart
@@ -301,9 +294,9 @@ def evaluate_transitions(plans: Sequence[TransitionPlan], owner: ArrayLike,
     ht = np.stack([p.head_translation for p in plans])[owner]  # (Q, 4, 3)
     tt = np.stack([p.tail_translation for p in plans])[owner]
     ftq = ft[:, 0]
-    h = bezier_points_at(ht[:, 0], ht[:, 1], ht[:, 2], ht[:, 3], clip(u / ftq, 0.0, 1.0))
+    h = bezier_points_at(ht[:, 0], ht[:, 1], ht[:, 2], ht[:, 3], np.clip(u / ftq, 0.0, 1.0))
     g = bezier_points_at(tt[:, 0], tt[:, 1], tt[:, 2], tt[:, 3],
-                         clip((u - (1.0 - ftq)) / ftq, 0.0, 1.0))
+                         np.clip((u - (1.0 - ftq)) / ftq, 0.0, 1.0))
     r0 = np.where(uq < ft, h, lin)
     r1 = np.where(uq > 1.0 - ft, g, lin)
     root = (1.0 - uq) * r0 + uq * r1

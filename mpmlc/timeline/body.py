@@ -42,7 +42,6 @@ import numpy as np
 from mpmlc.library.types import Library, MotionData
 from mpmlc.motion.blend import evaluate_blend
 from mpmlc.motion.phases import plan_interruption
-from mpmlc.motion.shepard import shepard_weights
 from mpmlc.motion.timewarp import normalised_from_blended
 from mpmlc.motion.transition import (
     Junction,
@@ -51,7 +50,12 @@ from mpmlc.motion.transition import (
     plan_transition,
 )
 from mpmlc.timeline.clock import Clock
-from mpmlc.timeline.segments import GestureSegment, RestSegment, TransitionSegment
+from mpmlc.timeline.segments import (
+    GestureSegment,
+    RestSegment,
+    TransitionSegment,
+    evaluate_segments,
+)
 from mpmlc.timeline.state import AdverbSpec, StateStore
 from mpmlc.timeline.types import Segment, TraceEvent
 
@@ -161,26 +165,20 @@ class Body:
                               kt.copy(), kv.copy(), p.request.label, p.request.task)
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The chain's pose at `times` (the open piece extended as planned)."""
+        """The chain's pose at sorted `times` (the open piece extended as planned), by the
+        one pose evaluator on the pieces that hold them."""
         times = np.asarray(times, dtype=np.float64).reshape(-1)
         starts = self._starts()
         idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.pieces) - 1)
-        j = self.rest_rotations.shape[0]
-        rot = np.empty((times.shape[0], j, 4))
-        root = np.empty((times.shape[0], 3))
-        for i in np.unique(idx):
-            mask = idx == i
-            seg = self._segment(self.pieces[int(i)], self.pieces[int(i)].end)
-            r, t = seg.evaluate(times[mask])
-            rot[mask], root[mask] = r, t
-        return rot, root
+        used = [self.pieces[int(i)] for i in np.unique(idx)]
+        return evaluate_segments([self._segment(p, p.end) for p in used], times,
+                                 (self.rest_rotations, self.rest_root), clamp=False)
 
     def _end_pose(self, cur: _Gesture, t: float) -> tuple[np.ndarray, np.ndarray]:
         """``evaluate([t])`` of the gesture just closed at `t` (the last piece):
         ``(rotations (J, 4), root (3,))``, read-only. The pose is a function of the
-        motion, the blend weights and the normalised time at `t`, and these repeat (6
-        distinct for the 400 gesture ends of the 10-minute benchmark): each is blended once
-        per body."""
+        motion, the blend weights and the normalised time at `t`, and these repeat (see
+        docs/performance.md): each is blended once per body."""
         seg = self._segment(cur, cur.end)
         assert isinstance(seg, GestureSegment)
         w, tn = seg.blend_inputs(np.array([t]))
@@ -233,16 +231,12 @@ class Body:
     def _profile(self, req: GestureRequest) -> Callable[[np.ndarray], np.ndarray]:
         motion = req.motion
         if not req.adverbs.bound:
-            w = shepard_weights(motion.positions, req.adverbs.values(np.zeros(1), {}),
-                                motion.lo, motion.hi)
-            prof = w @ motion.boundaries
+            prof = motion.blended_boundaries(req.adverbs.values(np.zeros(1), {}))
             return lambda grid: np.broadcast_to(prof, (grid.shape[0], prof.shape[1]))
         curves = self.state.curves()
 
         def profile(grid: np.ndarray) -> np.ndarray:
-            w = shepard_weights(motion.positions, req.adverbs.values(grid, curves),
-                                motion.lo, motion.hi)
-            return np.asarray(w @ motion.boundaries)
+            return motion.blended_boundaries(req.adverbs.values(grid, curves))
         return profile
 
     def _open_gesture(self, req: GestureRequest, t: float, first: int) -> None:
@@ -265,8 +259,8 @@ class Body:
         """`C_E`: the gesture's pose and velocity at the start of phase 1, adverbs at t.
 
         A function of the motion and the adverb values only, and these repeat (literal
-        adverbs, a state that holds between ramps: 3 distinct pairs for the 300 entries of
-        the 10-minute benchmark), so each pair is computed once per body (read-only)."""
+        adverbs, a state that holds between ramps; docs/performance.md), so each pair is
+        computed once per body (read-only)."""
         m = req.motion
         values = req.adverbs.values(np.array([t]), self.state.curves())
         key = (id(m), values.tobytes())
@@ -283,7 +277,7 @@ class Body:
     def _compute_entry(self, m: MotionData, values: np.ndarray) -> Junction:
         """`C_E` of motion `m` at adverb values `values (1, D)`: poses at t, t + H, t + 2H
         after the start of phase 1."""
-        w = shepard_weights(m.positions, values, m.lo, m.hi)
+        w = m.weights(values)
         prof = (w @ m.boundaries)[0]
         tb = prof[1] + np.array([0.0, H, 2 * H])
         tn = normalised_from_blended(tb, np.broadcast_to(prof, (3, prof.shape[0])))
@@ -363,7 +357,7 @@ class Body:
         if req is None and cur.request.ended:
             return  # already in its last phase, going to rest by itself
         tn = float(cur.clock.tn_at(np.array([t]))[0])
-        phase = min(int(math.floor(tn * n + 1e-12)), n - 1)
+        phase = min(math.floor(tn * n + 1e-12), n - 1)
         names = [p.name for p in cur.request.motion.decl.phases]
         self._trace(t, "interrupted", cur.request, phase=names[phase], tn=tn,
                     by=req.label if req else "rest")
@@ -371,7 +365,7 @@ class Body:
         if not plan.delayed:
             self._start_transition(t, req)
             return
-        stop = int(round(plan.start_tn * n))
+        stop = round(plan.start_tn * n)
         jump_now = None
         skip = set(plan.skipped)
         if phase in skip:

@@ -17,15 +17,19 @@ from typing import Any, Protocol
 import numpy as np
 
 from mpmlc.front.model import Entity
-from mpmlc.library.types import Library
+from mpmlc.library.types import Library, SkinnedMesh
 
 
 class Segment(Protocol):
     """A stretch of one body's motion, [start, end) in seconds of the presentation."""
 
-    start: float
-    end: float
-    kind: str  # "rest" | "gesture" | "transition"
+    @property
+    def start(self) -> float: ...
+    @property
+    def end(self) -> float: ...
+    @property
+    def kind(self) -> str:  # "rest" | "gesture" | "transition"
+        ...
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Poses at `times` (Q,) inside [start, end]: ((Q, J, 4), (Q, 3))."""
@@ -119,6 +123,7 @@ class EntityTrack:
     library: Library
     segments: tuple[Segment, ...]
     state: dict[str, StateCurve]
+    model_mesh: SkinnedMesh | None = None  # the model resource's, when the skeleton has none
 
 
 @dataclass(frozen=True)
@@ -128,6 +133,7 @@ class Timeline:
     events: tuple[TraceEvent, ...]
     captions: tuple[Caption, ...]
     static_entities: tuple[Entity, ...] = ()
+    secrets: frozenset[str] = frozenset()  # the document's: masked in every output
 
     def trace_json(self) -> list[dict[str, Any]]:
         return [e.to_json() for e in self.events]

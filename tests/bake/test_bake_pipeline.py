@@ -5,8 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from mpmlc.bake.options import BakeOptions
 from mpmlc.diagnostics import Sink
-from mpmlc.pipeline import BakeOptions, FrontOptions, bake
+from mpmlc.front.options import FrontOptions
+from mpmlc.pipeline import bake
 
 DOC = """<?xml version="1.0" encoding="UTF-8"?>
 <MPML3D version="1.0">
@@ -38,7 +40,7 @@ def test_password_properties_never_reach_an_output(tmp_path: Path) -> None:
         timeline = bake(doc, FrontOptions(), BakeOptions(out, trace=outputs[1],
                                                          captions=outputs[2]), sink)
         assert timeline is not None, sink.diagnostics
-        for path in [out] + outputs[1:]:
+        for path in [out, *outputs[1:]]:
             assert b"hunter2-very-secret" not in path.read_bytes(), path
     assert b"agent_name" in (tmp_path / "out.glb").read_bytes()
     vtt = outputs[2].read_text(encoding="utf-8")

@@ -10,6 +10,9 @@ import sys
 from pathlib import Path
 
 import pygltflib
+import pytest
+
+pytestmark = pytest.mark.slow  # a real process bakes two bodies
 
 ROOT = Path(__file__).resolve().parents[2]
 LIBRARIES = ROOT / "tests" / "data" / "libraries"

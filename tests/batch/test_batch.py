@@ -17,6 +17,8 @@ from click.testing import CliRunner
 from mpmlc.cli import main
 from tests.bench.generate import write_small_documents
 
+pytestmark = pytest.mark.slow  # real processes: batch bakes, a pool, SIGTERM
+
 ROOT = Path(__file__).resolve().parents[2]
 MPMLC = str(Path(sys.executable).parent / "mpmlc")
 MISTAKE = ROOT / "docs" / "tutorial" / "03_mistake.mpml"

@@ -239,3 +239,13 @@ def test_a_missing_end_tag_of_a_text_element_stays_at_the_mismatch(tmp_path: Pat
     _, _, err = _run("validate", str(path), "--no-color")
     assert err.startswith(f"{path}:11:12: error[X103]: the XML is not well-formed: </Task> "
                           "closes <Action>, which was opened on line 10; write </Action> first")
+
+
+def test_an_unknown_verb_is_reported_once_when_simulating() -> None:
+    """Bound once in the front end: S211 there (an error since issue 19), and no second
+    report from the timeline (it was T307 too)."""
+    doc = Path(__file__).resolve().parents[1] / "data" / "documents" / "s211_unknown_verb.mpml"
+    result = CliRunner().invoke(main, ["simulate", str(doc), "--format", "json"])
+    assert result.exit_code == 1 and result.stdout == ""
+    assert result.stderr.count("error[S211]") == 1 and "T307" not in result.stderr
+    assert result.stderr.strip().endswith("1 error, 0 warnings")

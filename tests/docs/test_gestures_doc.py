@@ -13,6 +13,10 @@ import xml.etree.ElementTree as ET
 from itertools import pairwise
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # runs the generator and mpmlc describe as processes
+
 ROOT = Path(__file__).resolve().parents[2]
 PAGE = ROOT / "docs" / "gestures.md"
 GIRL = ROOT / "mpmlc" / "resources" / "girl" / "library.xml"
@@ -77,12 +81,13 @@ def test_describe_prints_the_page_text_without_pictures() -> None:
     page = PAGE.read_text(encoding="utf-8").split("## `girl`", 1)[1]
     without_pictures = re.sub(r"!\[[^]]*\]\([^)]*\)\n\n", "", page)
     assert done.stdout == "## `girl`" + without_pictures
-    by_path = subprocess.run([mpmlc, "describe", str(GIRL)], check=False, capture_output=True, text=True,
-                             env=env, timeout=60)
+    by_path = subprocess.run([mpmlc, "describe", str(GIRL)], check=False, capture_output=True,
+                             text=True, env=env, timeout=60)
     assert by_path.stdout == done.stdout
 
 
 def test_describe_of_a_missing_library_is_a_diagnostic() -> None:
     done = subprocess.run([str(Path(sys.executable).parent / "mpmlc"), "describe",
-                           "no/such/library.xml"], check=False, capture_output=True, text=True, timeout=60)
+                           "no/such/library.xml"], check=False, capture_output=True, text=True,
+                          timeout=60)
     assert done.returncode == 1 and "error[LP001]" in done.stderr and not done.stdout

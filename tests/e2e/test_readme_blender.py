@@ -8,7 +8,10 @@ import re
 import subprocess
 from pathlib import Path
 
+import pytest
 from e2e_support import REPO, blender_client, client_env, get_bake
+
+pytestmark = pytest.mark.slow  # a real client (Blender)
 
 
 def _readme_expression() -> str:

@@ -16,8 +16,7 @@ from mpmlc.front.resolve import resolve
 from mpmlc.front.typography import markup_spots
 from mpmlc.paths import bundled_resources
 
-GIRL = bundled_resources() / "girl" / "library.xml"
-needs_girl = pytest.mark.skipif(not GIRL.is_file(), reason="bundled girl not there yet")
+GIRL = bundled_resources() / "girl" / "library.xml"  # committed: tests that need it fail without it
 
 PUBLISHED = """<MPML3D version="1.0">
 <Head>
@@ -92,7 +91,6 @@ def test_markup_spots_of_published_text() -> None:
     assert [s.char for s in spots] == ["”", "″", "”", "″", "–", "–"]
 
 
-@needs_girl
 def test_minimal_published_document_is_clean(tmp_path: Path) -> None:
     path = tmp_path / "hello.mpml"
     path.write_text(PUBLISHED.format(password=""), encoding="utf-8")
@@ -106,7 +104,6 @@ def test_minimal_published_document_is_clean(tmp_path: Path) -> None:
     assert [a.call.verb for a in document.tasks[0].actions] == ["gesture", "speak", "write"]  # type: ignore[union-attr]
 
 
-@needs_girl
 def test_password_is_a_warning_and_a_secret(tmp_path: Path) -> None:
     path = tmp_path / "hello.mpml"
     path.write_text(PUBLISHED.format(
@@ -118,7 +115,6 @@ def test_password_is_a_warning_and_a_secret(tmp_path: Path) -> None:
     assert "agent_pwd" not in document.entities[0].public_properties()
 
 
-@needs_girl
 def test_fix_typography_rewrites_atomically(tmp_path: Path) -> None:
     path = tmp_path / "typo.mpml"
     broken = (PUBLISHED.format(password="")
@@ -148,7 +144,8 @@ def test_resolution_rules(tmp_path: Path) -> None:
     (extra / "lib" / "library.xml").write_text("<x/>")
     roots = (doc, extra)
     assert resolve("boy", roots, "model").path == (doc / "Boy" / "boy.glb").resolve()
-    assert resolve("props/box.gltf", roots, "model").path == (extra / "props" / "box.gltf").resolve()
+    box = (extra / "props" / "box.gltf").resolve()
+    assert resolve("props/box.gltf", roots, "model").path == box
     assert resolve("LIB", roots, "motions").path == (extra / "lib" / "library.xml").resolve()
     assert resolve("nothing", roots, "model").path is None
     outside = tmp_path / "secret.glb"
@@ -175,10 +172,10 @@ def test_spans_inside_multiline_actions_and_references(tmp_path: Path) -> None:
 def test_validate_loads_no_numpy(tmp_path: Path) -> None:
     path = tmp_path / "hello.mpml"
     path.write_text(PUBLISHED.format(password=""), encoding="utf-8")
-    code = ("import sys\nfrom mpmlc.cli import main\nsys.argv=['mpmlc','validate',%r]\n"
+    code = (f"import sys\nfrom mpmlc.cli import main\nsys.argv=['mpmlc','validate',{str(path)!r}]\n"
             "try:\n    main()\nexcept SystemExit:\n    pass\n"
             "bad=[m for m in sys.modules if m.split('.')[0] in ('numpy','pygltflib','xmlschema')]\n"
-            "print(bad)\n" % str(path))
+            "print(bad)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
@@ -201,8 +198,7 @@ def test_fast_model_constructors_fill_every_field_in_order() -> None:
     import dataclasses
     import inspect
 
-    from mpmlc.front.model import (Action, Argument, Call, new_action, new_argument,
-                                   new_call)
+    from mpmlc.front.model import Action, Argument, Call, new_action, new_argument, new_call
 
     span = Span("f", 1, 2, 1, 5)
     argument = Argument(1.0, span, "volume")

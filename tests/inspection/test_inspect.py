@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow  # a process per inspect, on the real footage
+
 ROOT = Path(__file__).resolve().parents[2]
 REAL = ROOT / ".." / "shared" / "real-data" / "bvh"
 needs_real = pytest.mark.skipif(not REAL.is_dir(), reason="../shared/real-data is absent "

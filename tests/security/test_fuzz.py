@@ -21,12 +21,15 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lxml import etree
 
 from mpmlc.cli import main
+
+pytestmark = pytest.mark.slow  # many whole runs on mutated documents
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = sorted((ROOT / "samples" / "presentations").glob("*.mpml"))
@@ -49,7 +52,7 @@ ODD_VALUES = ["", " ", "nan", "NaN", "inf", "-INF", "-1", "0", "-0", "0.0001", "
               "-1e308", "1e-320", "9" * 60, "0x10", "1,2", "1 2 3", "a:b", "s1:w0",
               "s1:w999", "s1:start+1", "s1:end-0.5", "intro", "beat", "yuki", "girl",
               "../../x", "/etc/passwd", "\u00fc", "\u201cx\u201d", "true", "stroke", "x" * 300]
-ODD_TEXTS = ODD_VALUES + ['yuki.gesture("beat", 1e308)', "yuki.wait(1e308)",
+ODD_TEXTS = [*ODD_VALUES, 'yuki.gesture("beat", 1e308)', "yuki.wait(1e308)",
                           "yuki.wait(86400)", 'yuki.speak("hunter2")',
                           "yuki.speak(\u201cx\u201d)", 'yuki.setStateParameter("arousal", nan)',
                           'yuki.setStateParameter("arousal", 1, 1e-300)',
