@@ -256,6 +256,13 @@ def summary_line(outcomes: Sequence[Outcome], out_dir: Path) -> str:
                                                               else ""))
 
 
+def collect(outcomes: Sequence[Outcome], sink: Sink) -> None:
+    """Every document's diagnostics and secrets into one sink, in the documents' order."""
+    for outcome in outcomes:
+        sink.diagnostics.extend(outcome.diagnostics)
+        sink.redact.update(outcome.secrets)
+
+
 def worst(outcomes: Sequence[Outcome]) -> int:
     """The exit status of the batch: the worst of its documents' (3 > 1 > 0)."""
     return max((o.status for o in outcomes), default=0)

@@ -6,20 +6,17 @@ error (one line, and `--debug` for the traceback).
 
 from __future__ import annotations
 
-import math
-import os
 import signal
 import sys
 import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn, TypeVar, overload
 
 import click
 
 from mpmlc import __version__
-from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span, codes
+from mpmlc.diagnostics import Diagnostic, Sink
 from mpmlc.diagnostics.render import (
     SourceCache,
     plain,
@@ -28,24 +25,12 @@ from mpmlc.diagnostics.render import (
     render_text,
     summary,
 )
+from mpmlc.diagnostics.report import Report, make_report, visible
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 _STYLES = {"error": "bold red", "warning": "bold yellow", "note": "bold cyan",
            "location": "bold", "gutter": "blue", "hint": "bold green"}
-
-
-@dataclass(frozen=True)
-class Report:
-    """How diagnostics are shown: built once from the common options."""
-
-    format: str = "text"
-    strict: bool = False
-    max_errors: int = 0  # 0 = no limit
-    quiet: bool = False
-    verbose: bool = False
-    color: bool = True
-    debug: bool = False
 
 
 @overload
@@ -116,34 +101,10 @@ def _report_crashes(outcomes: Sequence[Any], report: Report) -> None:
         sys.exit(3)
 
 
-def _make_report(fmt: str, strict: bool, max_errors: int, quiet: bool, verbose: bool,
-                 no_color: bool, debug: bool) -> Report:
-    color = not no_color and "NO_COLOR" not in os.environ
-    return Report(fmt, strict, max_errors, quiet, verbose, color, debug)
-
-
-def _visible(report: Report, diagnostics: Sequence[Diagnostic]) -> list[Diagnostic]:
-    shown = [d for d in diagnostics
-             if d.severity is Severity.ERROR
-             or (d.severity is Severity.WARNING and not report.quiet)
-             or (d.severity is Severity.NOTE and (report.verbose or d.code in codes.ALWAYS_SHOWN)
-                 and not report.quiet)]
-    if report.max_errors:
-        limited, errors = [], 0
-        for d in shown:
-            if d.severity is Severity.ERROR:
-                errors += 1
-                if errors > report.max_errors:
-                    break
-            limited.append(d)
-        shown = limited
-    return shown
-
-
 def _emit(report: Report, sink: Sink) -> int:
     """Print the sink's diagnostics once and return the exit status they call for."""
     ordered = sorted(sink.diagnostics, key=Diagnostic.sort_key)
-    shown = _visible(report, ordered)
+    shown = visible(report, ordered)
     if report.format == "json":
         click.echo(render_json(shown))
     elif report.format == "sarif":
@@ -219,77 +180,40 @@ def main() -> None:
 def validate(files: tuple[Path, ...], resource_dirs: tuple[Path, ...], fix_typography: bool,
              jobs: int | None, **common: Any) -> None:
     """Check MPML3D documents: XML, schema, names, calls, bindings, resources."""
-    from mpmlc.batch import default_jobs, validate_many
+    from mpmlc import batch
     from mpmlc.front.options import FrontOptions
 
-    report = _make_report(**common)
+    report = make_report(**common)
     options = FrontOptions(tuple(resource_dirs), fix_typography)
-    outcomes: list[Any] = []
 
     def body(sink: Sink) -> None:
         # every document on its own (in worker processes with --jobs), shown together
-        outcomes.extend(validate_many(files, options, report.strict, jobs or default_jobs()))
-        for outcome in outcomes:
-            sink.diagnostics.extend(outcome.diagnostics)
-            sink.redact.update(outcome.secrets)
+        outcomes = batch.validate_many(files, options, report.strict,
+                                       jobs or batch.default_jobs())
+        batch.collect(outcomes, sink)
         _report_crashes(outcomes, report)
     _run(report, body)
 
 
-def _parse_event(text: str) -> tuple[str, float] | None:
-    name, sep, when = text.rpartition("@")
-    if not sep or not name:
-        return None
-    try:
-        seconds = float(when)
-    except ValueError:
-        return None
-    if not math.isfinite(seconds) or seconds < 0:
-        return None
-    return name.strip(), seconds
-
-
 def _event_option(ctx: click.Context, param: click.Parameter,
                   values: tuple[str, ...]) -> tuple[tuple[str, float], ...]:
+    from mpmlc.timeline.events import parse_event
+
     events = []
     for value in values:
-        parsed = _parse_event(value)
+        parsed = parse_event(value)
         if parsed is None:
             raise click.BadParameter(f"{value!r} is not NAME@SECONDS (seconds >= 0)")
         events.append(parsed)
     return tuple(events)
 
 
-def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float], ...]:
-    """One NAME@SECONDS a line; blank lines and '#' comments are skipped."""
-    if path is None:
-        return ()
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        sink.error(codes.BAD_EVENT, f"cannot read the events file: {exc.__class__.__name__}",
-                   Span(str(path)))
-        return ()
-    events = []
-    for number, line in enumerate(lines, 1):
-        text = line.split("#", 1)[0].strip()
-        if not text:
-            continue
-        parsed = _parse_event(text)
-        if parsed is None:
-            sink.error(codes.BAD_EVENT,
-                       f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
-                       len(line)), hint="for example: user_waves@12.5")
-        else:
-            events.append(parsed)
-    return tuple(events)
-
-
 def _timeline_options(event: tuple[tuple[str, float], ...], events_file: Path | None,
                       max_duration: float, sink: Sink) -> Any:
+    from mpmlc.timeline.events import read_events_file
     from mpmlc.timeline.options import TimelineOptions
 
-    events = tuple(event) + _read_events_file(events_file, sink)
+    events = tuple(event) + read_events_file(events_file, sink)
     return TimelineOptions(tuple(sorted(events, key=lambda e: e[1])), max_duration)
 
 
@@ -339,7 +263,7 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
     from mpmlc.front.options import FrontOptions
     from mpmlc.pipeline import bake as run_bake
 
-    report = _make_report(**common)
+    report = make_report(**common)
     _terminate_as_interrupt()
     if out_dir is not None or len(files) > 1:
         _bake_many(files, output, out_dir, jobs, trace, captions, report,
@@ -376,37 +300,25 @@ def _bake_many(files: tuple[Path, ...], output: Path | None, out_dir: Path | Non
                                   captions is not None)
     if problem is not None or out_dir is None:
         raise click.UsageError(problem or "")
-    sink = Sink()
-    timeline_options = timeline(sink)
-    if not sink.has_errors:
-        batch.make_out_dir(out_dir, sink)
-    if sink.has_errors:
-        sys.exit(_emit(report, sink))
-    try:
+    def body(sink: Sink) -> None:  # in _run: an interrupt is 130, a broken pool 3
+        timeline_options = timeline(sink)
+        if not sink.has_errors:
+            batch.make_out_dir(out_dir, sink)
+        if sink.has_errors:
+            return
         outcomes = batch.bake_many(files, front, options(timeline_options), out_dir,
                                    report.strict, jobs or batch.default_jobs())
-    except KeyboardInterrupt:
-        click.echo("mpmlc: interrupted", err=True)
-        sys.exit(130)
-    except Exception:  # the pool itself broke: a bug in mpmlc, as _run reports one
-        if report.debug:
-            traceback.print_exc()
-        click.echo("mpmlc: internal error in the batch; run again with --debug to see the "
-                   "traceback", err=True)
-        sys.exit(3)
-    if report.format != "text" or report.verbose:
+        if report.format != "text" or report.verbose:
+            batch.collect(outcomes, sink)
+            _emit(report, sink)
         for outcome in outcomes:
-            sink.diagnostics.extend(outcome.diagnostics)
-            sink.redact.update(outcome.secrets)
-        _emit(report, sink)
-    else:
-        for outcome in outcomes:
-            if outcome.status:
+            if outcome.status and report.format == "text" and not report.verbose:
                 click.echo(batch.failure_line(outcome), err=True)
-    if not report.quiet and report.format == "text":
-        click.echo(batch.summary_line(outcomes, out_dir), err=True)
-    _report_crashes(outcomes, report)
-    sys.exit(batch.worst(outcomes))
+        if not report.quiet and report.format == "text":
+            click.echo(batch.summary_line(outcomes, out_dir), err=True)
+        _report_crashes(outcomes, report)
+        sys.exit(batch.worst(outcomes))
+    _run(report, body)
 
 
 class _progress:
@@ -446,7 +358,7 @@ def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str
     from mpmlc.front.options import FrontOptions
     from mpmlc.pipeline import simulate as run_simulate
 
-    report = _make_report(**common)
+    report = make_report(**common)
 
     def body(sink: Sink) -> None:
         options = _timeline_options(event, events_file, max_duration, sink)
@@ -500,7 +412,7 @@ def lint_phases(libraries: tuple[Path, ...], **common: Any) -> None:
     """Check motion libraries: phases, boundaries, samples, footage (library.md)."""
     from mpmlc.pipeline import lint
 
-    report = _make_report(**common)
+    report = make_report(**common)
     _run(report, lambda sink: lint(tuple(libraries), sink))
 
 
@@ -518,7 +430,7 @@ def describe(library: str, **common: Any) -> None:
         text = run_describe(library_argument(library), sink)
         if text is not None:
             click.echo(text, nl=False)
-    _run(_make_report(**common), body)
+    _run(make_report(**common), body)
 
 
 @main.command()
@@ -541,7 +453,7 @@ def inspect(file: Path, joints: str, animation: str | None, scale: float,
     """Look inside footage (BVH, glTF, GLB): joints, frames, root motion, rests, speed."""
     from mpmlc.inspect import InspectOptions, inspect_footage, write_plot
 
-    report = _make_report(**common)
+    report = make_report(**common)
     patterns = tuple(p.strip() for p in joints.split(",") if p.strip())
     options = InspectOptions(patterns, animation, scale, rest_at, report.format == "json")
 
