@@ -111,7 +111,7 @@ class LibraryCache:
 
     @staticmethod
     def _signature(library: Library) -> tuple[tuple[int, int] | None, ...]:
-        from mpmlc.library.load import resolve
+        from mpmlc.library.fitting import resolve
 
         decl = library.decl
         files = [decl.path, resolve(decl.path, decl.skeleton)]

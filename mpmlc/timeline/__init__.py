@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document
-from mpmlc.library.types import Library, SkinnedMesh
+from mpmlc.library.types import Library
 from mpmlc.timeline.types import Caption, EntityTrack, StateCurve, Timeline, TraceEvent
 
 if TYPE_CHECKING:
@@ -78,11 +78,12 @@ def check_sync_cycles(document: Document, sink: Sink) -> bool:
     return ok
 
 
-def build_timeline(document: Document, libraries: dict[Path, Library],
-                   options: TimelineOptions, sink: Sink,
-                   models: Mapping[str, SkinnedMesh] | None = None) -> Timeline | None:
+def build_timeline(document: Document, libraries: Mapping[Path | str, Library],
+                   options: TimelineOptions, sink: Sink) -> Timeline | None:
     """Simulate `document` with the outside `options.events`; None on a timeline error.
-    `models`: entity name -> its model resource's mesh (library/model.py), for bake."""
+
+    `libraries`: by library path, and by entity name for an entity whose library was
+    retargeted onto its own model (that one wins: the model is the body)."""
     from mpmlc.timeline.passes import plan
 
     declared = {p.name for p in document.perceptions}
@@ -106,8 +107,7 @@ def build_timeline(document: Document, libraries: dict[Path, Library],
         if body is None:
             continue
         curves = scheduler.stores[entity.name].curves()
-        tracks.append(EntityTrack(entity, body.library, body.segments(duration, curves), curves,
-                                  (models or {}).get(entity.name)))
+        tracks.append(EntityTrack(entity, body.library, body.segments(duration, curves), curves))
     animated = {t.entity.name for t in tracks}
     static = tuple(e for e in document.entities if e.name not in animated)
     trace = tuple(sorted(scheduler.events, key=lambda e: e.time))
