@@ -144,7 +144,7 @@ def test_an_outside_event_after_the_end_is_a_warning() -> None:
     assert late.exit_code == 0
     assert json.loads(late.stdout)["duration"] > 500
     end = alone["duration"]
-    assert (f"mpmlc: warning[T309]: outside event 'user_waves@500' comes after everything "
+    assert (f"mpmlc: warning[T310]: outside event 'user_waves@500' comes after everything "
             f"has ended (at {end:.3f} s): the presentation waits {500 - end:.3f} s for it"
             in late.stderr)
     strict = runner.invoke(main, ["simulate", sample, "--event", "user_waves@500", "--strict",
@@ -152,4 +152,4 @@ def test_an_outside_event_after_the_end_is_a_warning() -> None:
     assert strict.exit_code == 1
     inside = runner.invoke(main, ["simulate", sample, "--event", f"user_waves@{end - 0.2:.3f}",
                                   "--no-color"])
-    assert inside.exit_code == 0 and "T309" not in inside.stderr
+    assert inside.exit_code == 0 and "T310" not in inside.stderr

@@ -180,7 +180,7 @@ class Scheduler:
                 and all(k == "fire" and p[1] == "outside" for _, _, k, p, _ in self.queue))
 
     def _late_event(self, name: str, t: float, ended: float) -> None:
-        """T309: an outside event after everything has ended stretches the presentation."""
+        """T310: an outside event after everything has ended stretches the presentation."""
         self.sink.warning(codes.EVENT_AFTER_END, f"outside event '{name}@{t:g}' comes after "
                           f"everything has ended (at {ended:.3f} s): the presentation waits "
                           f"{t - ended:.3f} s for it", hint="--event times are seconds from "

@@ -68,7 +68,15 @@ def test_fold_arms_flags_and_show_size_meaning() -> None:
     text = PAGE.read_text(encoding="utf-8")
     assert ("- phases: `prepare`, `wind` (vital), `folded` (vital, hold), `unwind` (vital), "
             "`return`") in _section(text, "fold_arms")
-    assert "towards 0.1667: `show_size_small`; towards 0.8333: `show_size_large`" in text
+    samples = [s for m in ET.parse(GIRL).getroot().findall("Motion")
+               if m.get("name") == "show_size" for s in m.findall("Sample")]
+    ends = sorted(samples, key=lambda s: float(s.get("position", "")))
+    low, high = ends[0], ends[-1]
+
+    def short(v: str) -> str:
+        return f"{float(v):.4f}".rstrip("0").rstrip(".")
+    assert (f"towards {short(low.get('position', ''))}: `{low.get('name')}`; towards "
+            f"{short(high.get('position', ''))}: `{high.get('name')}`") in text
     assert "| [`beat`](#beat) | `volume` 0..10, `tempo` 0..1 |" in text
 
 

@@ -151,9 +151,9 @@ GIRL = ROOT / "mpmlc" / "resources" / "girl"
 
 @pytest.mark.parametrize("animation", ["hello_calm", "fold_arms"])
 def test_suggestions_find_the_authored_boundaries_of_bundled_gestures(animation: str) -> None:
-    """The bundled phases (library.xml: hello_calm 0, 0.7, 2.808, 3.75; fold_arms 0, 0.5,
-    1.1, 2.6, 3.2, 3.75 with a still hold 1.1 .. 2.6) are where the arm leaves rest, slows
-    down, stops, moves again and comes back: inspect suggests each within 0.15 s."""
+    """The bundled phases (library.xml, e.g. fold_arms 0, 0.5, 1.1, 2.6, 3.2, 3.75 with a
+    still hold 1.1 .. 2.6) are where the arm leaves rest, slows down, stops, moves again
+    and comes back: inspect suggests each within 0.15 s."""
     doc = inspect_json(str(GIRL / "footage.glb"), "--animation", animation)
     sample = next(s for s in ET.parse(GIRL / "library.xml").getroot().iter("Sample")
                   if s.get("name") == animation)
@@ -162,7 +162,9 @@ def test_suggestions_find_the_authored_boundaries_of_bundled_gestures(animation:
     for time in authored:
         assert min(abs(time - s) for s in suggested) <= 0.15, (time, suggested)
     assert len(doc["animations"]) == 14
-    assert doc["frames"] == 451 and doc["duration"] == pytest.approx(3.75)
+    # every bundled footage ends at its last boundary; resampled at 120 Hz
+    assert doc["duration"] == pytest.approx(authored[-1])
+    assert doc["frames"] == round(authored[-1] * 120) + 1
 
 
 def test_text_report_has_the_plot_and_boundary_line(tmp_path: Path) -> None:
@@ -170,8 +172,11 @@ def test_text_report_has_the_plot_and_boundary_line(tmp_path: Path) -> None:
     done = run(str(GIRL / "footage.glb"), "--plot", str(plot))
     assert done.returncode == 0, done.stderr
     text = done.stdout
-    assert text.startswith("footage.glb#hello_calm: glTF, 43 animated joints, 451 frames "
-                           "at 120 fps, 3.750 s")
+    sample = next(s for s in ET.parse(GIRL / "library.xml").getroot().iter("Sample")
+                  if s.get("name") == "hello_calm")
+    end = float(sample.findall("Boundary")[-1].get("time", ""))
+    assert text.startswith(f"footage.glb#hello_calm: glTF, 43 animated joints, "
+                           f"{round(end * 120) + 1} frames at 120 fps, {end:.3f} s")
     rows = {line.split("|")[0].strip(): line for line in text.splitlines() if "|" in line}
     assert {"distance", "speed", "rest", "bounds"} <= set(rows)
     assert len(rows["distance"].split("|")[1]) == 72
