@@ -19,7 +19,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 TARGET = ROOT / "docs" / "architecture.md"
 SAMPLE = ROOT / "docs" / "tutorial" / "01_hello.mpml"
-PACKAGES = ("diagnostics", "front", "library", "speech", "timeline", "motion", "bake")
+PACKAGES = ("diagnostics", "front", "library", "speech", "timeline", "motion", "bake",
+            "inspect")
 FRAME_TIME = 1.0  # seconds: the frame whose pose is shown
 
 
@@ -357,6 +358,9 @@ before the tests; both must report nothing.
 - `mpmlc/atomic.py` (top level): the one writer of files, shared by bake and
   `validate --fix-typography`.
 - `mpmlc/paths.py`: where the shipped schemas and bundled resources are, inside the wheel.
+- Tools for authors beside the stages: `mpmlc/describe.py` (`mpmlc describe`: a library's
+  declaration as Markdown, also docs/gestures.md) and `mpmlc/inspect/` (`mpmlc inspect`:
+  footage read by the library stage's readers, analysed with `motion`).
 - `mpmlc/resources/girl/`: the bundled character, so that `resourcePath="girl"` works in
   an installed mpmlc with no repository at hand (`samples/characters/girl/` holds the
   script that authors it).

@@ -6,20 +6,18 @@ error (one line, and `--debug` for the traceback).
 
 from __future__ import annotations
 
-import math
 import os
 import signal
 import sys
 import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn, TypeVar, overload
 
 import click
 
 from mpmlc import __version__
-from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span, codes
+from mpmlc.diagnostics import Diagnostic, Sink
 from mpmlc.diagnostics.render import (
     SourceCache,
     plain,
@@ -28,6 +26,7 @@ from mpmlc.diagnostics.render import (
     render_text,
     summary,
 )
+from mpmlc.diagnostics.report import Report, make_report, visible
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -35,32 +34,21 @@ _STYLES = {"error": "bold red", "warning": "bold yellow", "note": "bold cyan",
            "location": "bold", "gutter": "blue", "hint": "bold green"}
 
 
-@dataclass(frozen=True)
-class Report:
-    """How diagnostics are shown: built once from the common options."""
-
-    format: str = "text"
-    strict: bool = False
-    max_errors: int = 0  # 0 = no limit
-    quiet: bool = False
-    verbose: bool = False
-    color: bool = True
-    debug: bool = False
-
-
 @overload
 def _report_options(func: F) -> F: ...
 @overload
-def _report_options(func: None = None, *, format_help: str = ...) -> Callable[[F], F]: ...
+def _report_options(func: None = None, *, format_help: str = ...,
+                    formats: tuple[str, ...] = ...) -> Callable[[F], F]: ...
 def _report_options(func: F | None = None, *,
-                    format_help: str = "How to print diagnostics.") -> Any:
+                    format_help: str = "How to print diagnostics.",
+                    formats: tuple[str, ...] = ("text", "json", "sarif")) -> Any:
     """The options every checking command shares (cli.md, 'Common options').
 
     Used bare (`@_report_options`) or with a command-specific `--format` help."""
     if func is None:
-        return lambda f: _report_options(f, format_help=format_help)
+        return lambda f: _report_options(f, format_help=format_help, formats=formats)
     options = [
-        click.option("--format", "fmt", type=click.Choice(["text", "json", "sarif"]),
+        click.option("--format", "fmt", type=click.Choice(list(formats)),
                      default="text", show_default=True, help=format_help),
         click.option("--strict", is_flag=True, help="Treat warnings as errors (exit 1)."),
         click.option("--max-errors", type=click.IntRange(min=0), default=0, show_default=True,
@@ -77,6 +65,17 @@ def _report_options(func: F | None = None, *,
     return func
 
 
+def _complete_mpml(ctx: click.Context, param: click.Parameter, incomplete: str) -> list[Any]:
+    """Tab completion of documents: the .mpml files that match, and folders to go into
+    (the shell completes those), not every file (.glb, .json, .vtt lie beside them)."""
+    from click.shell_completion import CompletionItem
+
+    from mpmlc.paths import documents_matching
+
+    documents = [CompletionItem(name) for name in documents_matching(incomplete)]
+    return [CompletionItem(incomplete, type="dir"), *documents]  # dir first: bash resets
+
+
 def _resource_option(func: F) -> F:
     return click.option(
         "--resources", "resource_dirs", multiple=True,
@@ -85,33 +84,28 @@ def _resource_option(func: F) -> F:
              "(repeatable; bundled resources come last).")(func)
 
 
-def _make_report(fmt: str, strict: bool, max_errors: int, quiet: bool, verbose: bool,
-                 no_color: bool, debug: bool) -> Report:
-    color = not no_color and "NO_COLOR" not in os.environ
-    return Report(fmt, strict, max_errors, quiet, verbose, color, debug)
+def _jobs_option(func: F) -> F:
+    return click.option("--jobs", "-j", type=click.IntRange(min=1), metavar="N",
+                        help="Documents at once, each in its own process "
+                             "(default: the number of cores).")(func)
 
 
-def _visible(report: Report, diagnostics: Sequence[Diagnostic]) -> list[Diagnostic]:
-    shown = [d for d in diagnostics
-             if d.severity is Severity.ERROR
-             or (d.severity is Severity.WARNING and not report.quiet)
-             or (d.severity is Severity.NOTE and report.verbose and not report.quiet)]
-    if report.max_errors:
-        limited, errors = [], 0
-        for d in shown:
-            if d.severity is Severity.ERROR:
-                errors += 1
-                if errors > report.max_errors:
-                    break
-            limited.append(d)
-        shown = limited
-    return shown
+def _report_crashes(outcomes: Sequence[Any], report: Report) -> None:
+    """A bug in mpmlc on one document of many: say which, and exit 3 after the rest."""
+    crashed = [o for o in outcomes if o.status == 3]
+    for outcome in crashed:
+        if report.debug and outcome.crash:
+            click.echo(outcome.crash, err=True, nl=False)
+        click.echo(f"mpmlc: internal error on {outcome.path}; run again with --debug to see "
+                   "the traceback", err=True)
+    if crashed:
+        sys.exit(3)
 
 
 def _emit(report: Report, sink: Sink) -> int:
     """Print the sink's diagnostics once and return the exit status they call for."""
     ordered = sorted(sink.diagnostics, key=Diagnostic.sort_key)
-    shown = _visible(report, ordered)
+    shown = visible(report, ordered)
     if report.format == "json":
         click.echo(render_json(shown))
     elif report.format == "sarif":
@@ -177,82 +171,50 @@ def main() -> None:
 
 
 @main.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path),
+                shell_complete=_complete_mpml)
 @_resource_option
 @click.option("--fix-typography", is_flag=True,
               help="Rewrite typographic quotes and dashes to ASCII in place (atomically).")
+@_jobs_option
 @_report_options
 def validate(files: tuple[Path, ...], resource_dirs: tuple[Path, ...], fix_typography: bool,
-             **common: Any) -> None:
+             jobs: int | None, **common: Any) -> None:
     """Check MPML3D documents: XML, schema, names, calls, bindings, resources."""
+    from mpmlc import batch
     from mpmlc.front.options import FrontOptions
-    from mpmlc.pipeline import validate as run_validate
 
-    report = _make_report(**common)
+    report = make_report(**common)
     options = FrontOptions(tuple(resource_dirs), fix_typography)
 
     def body(sink: Sink) -> None:
-        for path in files:
-            document = run_validate(path, options, sink)
-            if document is not None:
-                sink.redact.update(document.secrets)
+        # every document on its own (in worker processes with --jobs), shown together
+        outcomes = batch.validate_many(files, options, report.strict,
+                                       jobs or batch.default_jobs())
+        batch.collect(outcomes, sink)
+        _report_crashes(outcomes, report)
     _run(report, body)
-
-
-def _parse_event(text: str) -> tuple[str, float] | None:
-    name, sep, when = text.rpartition("@")
-    if not sep or not name:
-        return None
-    try:
-        seconds = float(when)
-    except ValueError:
-        return None
-    if not math.isfinite(seconds) or seconds < 0:
-        return None
-    return name.strip(), seconds
 
 
 def _event_option(ctx: click.Context, param: click.Parameter,
                   values: tuple[str, ...]) -> tuple[tuple[str, float], ...]:
+    from mpmlc.timeline.events import parse_event
+
     events = []
     for value in values:
-        parsed = _parse_event(value)
+        parsed = parse_event(value)
         if parsed is None:
             raise click.BadParameter(f"{value!r} is not NAME@SECONDS (seconds >= 0)")
         events.append(parsed)
     return tuple(events)
 
 
-def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float], ...]:
-    """One NAME@SECONDS a line; blank lines and '#' comments are skipped."""
-    if path is None:
-        return ()
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        sink.error(codes.BAD_EVENT, f"cannot read the events file: {exc.__class__.__name__}",
-                   Span(str(path)))
-        return ()
-    events = []
-    for number, line in enumerate(lines, 1):
-        text = line.split("#", 1)[0].strip()
-        if not text:
-            continue
-        parsed = _parse_event(text)
-        if parsed is None:
-            sink.error(codes.BAD_EVENT,
-                       f"'{text}' is not NAME@SECONDS", Span.at(str(path), number, 1,
-                       len(line)), hint="for example: user_waves@12.5")
-        else:
-            events.append(parsed)
-    return tuple(events)
-
-
 def _timeline_options(event: tuple[tuple[str, float], ...], events_file: Path | None,
                       max_duration: float, sink: Sink) -> Any:
+    from mpmlc.timeline.events import read_events_file
     from mpmlc.timeline.options import TimelineOptions
 
-    events = tuple(event) + _read_events_file(events_file, sink)
+    events = tuple(event) + read_events_file(events_file, sink)
     # MPMLC_ESPEAK: the eSpeak NG library to load instead of libespeak-ng.so.1 (a path),
     # or "none" to estimate speech timing (docs/speech.md)
     library = os.environ.get("MPMLC_ESPEAK", "libespeak-ng.so.1")
@@ -273,9 +235,14 @@ def _timeline_flags(func: F) -> F:
 
 
 @main.command()
-@click.argument("file", type=click.Path(path_type=Path))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="The glTF to write: .glb (binary) or .gltf (embedded buffer).")
+@click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path),
+                shell_complete=_complete_mpml)
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
+              help="The glTF to write: .glb (binary) or .gltf (embedded buffer); one FILE.")
+@click.option("--out-dir", type=click.Path(file_okay=False, path_type=Path),
+              help="Bake every FILE into DIR/NAME.glb (made if missing); one line per "
+                   "failure, exit status the worst.")
+@_jobs_option
 @_resource_option
 @_timeline_flags
 @click.option("--fps", type=click.FloatRange(min=1.0, max=240.0), default=30.0,
@@ -293,20 +260,33 @@ def _timeline_flags(func: F) -> F:
               "<output stem>.wav, when the document speaks).")
 @click.option("--no-audio", is_flag=True, help="Write no audio track.")
 @_report_options
-def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
+def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
+         jobs: int | None, resource_dirs: tuple[Path, ...],
          event: tuple[tuple[str, float], ...], events_file: Path | None, max_duration: float,
          fps: float, tolerance: float, trace: Path | None, captions: Path | None,
          no_secondary: bool, audio: Path | None, no_audio: bool, **common: Any) -> None:
-    """Compile a presentation into a glTF 2.0 animation (.glb or .gltf)."""
+    """Compile presentations into glTF 2.0 animations (.glb or .gltf).
+
+    One FILE with -o OUT; or many with --out-dir DIR, --jobs at a time."""
     from mpmlc.bake.options import BakeOptions
     from mpmlc.front.options import FrontOptions
     from mpmlc.pipeline import bake as run_bake
 
-    report = _make_report(**common)
+    report = make_report(**common)
+    _terminate_as_interrupt()
+    if out_dir is not None or len(files) > 1:
+        _bake_many(files, output, out_dir, jobs, trace, captions, report,
+                   lambda sink: _timeline_options(event, events_file, max_duration, sink),
+                   lambda timeline: BakeOptions(Path("unused.glb"), fps, tolerance, None, None,
+                                                not no_secondary, timeline),
+                   FrontOptions(tuple(resource_dirs)))
+    if output is None:
+        raise click.UsageError("give -o OUT for one FILE, or --out-dir DIR")
     if output.suffix.lower() not in (".glb", ".gltf"):
         raise click.BadParameter(f"'{output}' must end in .glb or .gltf", param_hint="-o")
     if audio is not None and audio.suffix.lower() != ".wav":
         raise click.BadParameter(f"'{audio}' must end in .wav", param_hint="--audio")
+    file = files[0]
 
     def body(sink: Sink) -> None:
         _terminate_as_interrupt()  # inside _run, so a signal right after it is handled
@@ -317,6 +297,38 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
                               timeline=timeline, audio=audio, no_audio=no_audio)
         with _progress(report) as progress:
             run_bake(file, FrontOptions(tuple(resource_dirs)), options, sink, progress)
+    _run(report, body)
+
+
+def _bake_many(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
+               jobs: int | None, trace: Path | None, captions: Path | None, report: Report,
+               timeline: Callable[[Sink], Any], options: Callable[[Any], Any],
+               front: Any) -> NoReturn:
+    """bake FILE... --out-dir DIR: one line per failure, a summary, the worst status."""
+    from mpmlc import batch
+
+    problem = batch.usage_problem(files, output, out_dir, trace is not None or
+                                  captions is not None)
+    if problem is not None or out_dir is None:
+        raise click.UsageError(problem or "")
+    def body(sink: Sink) -> None:  # in _run: an interrupt is 130, a broken pool 3
+        timeline_options = timeline(sink)
+        if not sink.has_errors:
+            batch.make_out_dir(out_dir, sink)
+        if sink.has_errors:
+            return
+        outcomes = batch.bake_many(files, front, options(timeline_options), out_dir,
+                                   report.strict, jobs or batch.default_jobs())
+        if report.format != "text" or report.verbose:
+            batch.collect(outcomes, sink)
+            _emit(report, sink)
+        for outcome in outcomes:
+            if outcome.status and report.format == "text" and not report.verbose:
+                click.echo(batch.failure_line(outcome), err=True)
+        if not report.quiet and report.format == "text":
+            click.echo(batch.summary_line(outcomes, out_dir), err=True)
+        _report_crashes(outcomes, report)
+        sys.exit(batch.worst(outcomes))
     _run(report, body)
 
 
@@ -343,19 +355,21 @@ class _progress:
 
 
 @main.command()
-@click.argument("file", type=click.Path(path_type=Path))
+@click.argument("file", type=click.Path(path_type=Path), shell_complete=_complete_mpml)
 @_resource_option
 @_timeline_flags
-@_report_options(format_help="text: the timeline as a table; json: the trace document "
-                 "(as bake --trace writes it), with diagnostics as text on stderr; "
-                 "sarif: diagnostics only.")
+@_report_options(format_help="text: the timeline as a table on a terminal, else one "
+                 "aligned line per event; tsv: tab-separated, a header first; json: the "
+                 "trace document (as bake --trace writes it); sarif: diagnostics only. With "
+                 "tsv and json, diagnostics go as text on stderr.",
+                 formats=("text", "tsv", "json", "sarif"))
 def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str, float], ...],
              events_file: Path | None, max_duration: float, **common: Any) -> None:
     """Print the timeline bake would produce, without writing glTF."""
     from mpmlc.front.options import FrontOptions
     from mpmlc.pipeline import simulate as run_simulate
 
-    report = _make_report(**common)
+    report = make_report(**common)
 
     def body(sink: Sink) -> None:
         options = _timeline_options(event, events_file, max_duration, sink)
@@ -370,28 +384,35 @@ def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str
 
             click.echo(trace_bytes(timeline, 30.0, __version__, timeline.secrets).decode("utf-8"),
                        nl=False)
-        elif report.format == "text":
+        elif report.format in ("text", "tsv"):
             _print_timeline(timeline, report, timeline.secrets)
-    # json mode prints the trace on stdout, so diagnostics go as text on stderr
-    _run(Report(**{**report.__dict__, "format": "text"}) if report.format == "json" else report,
-         body)
+    # json and tsv print the timeline on stdout, so diagnostics go as text on stderr
+    _run(Report(**{**report.__dict__, "format": "text"}) if report.format in ("json", "tsv")
+         else report, body)
 
 
 def _print_timeline(timeline: Any, report: Report, secrets: frozenset[str]) -> None:
+    """A rich table on a terminal (long cells wrap); elsewhere one line per event, so
+    that grep and files keep every event whole; tsv when asked."""
+    from mpmlc.diagnostics.core import mask_all
+    from mpmlc.timeline.table import COLUMNS, plain, timeline_rows, tsv
+
+    rows = timeline_rows(mask_all(timeline.trace_json(), secrets))
+    title = f"timeline: {timeline.duration:.2f} s"
+    if report.format == "tsv":
+        click.echo(tsv(rows), nl=False)
+        return
+    if not sys.stdout.isatty():
+        click.echo(plain(rows, title), nl=False)
+        return
     from rich.console import Console
     from rich.table import Table
 
-    from mpmlc.diagnostics.core import mask_all
-
-    table = Table(title=f"timeline: {timeline.duration:.2f} s")
-    for column in ("time", "entity", "task", "action", "event", "detail"):
+    table = Table(title=title)
+    for column in COLUMNS:
         table.add_column(column, justify="right" if column == "time" else "left")
-    for row in mask_all(timeline.trace_json(), secrets):
-        detail = ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
-                           for k, v in row.items()
-                           if k not in ("time", "entity", "task", "action", "event"))
-        table.add_row(f"{row['time']:.3f}", row["entity"], row["task"] or "",
-                      row["action"] or "", row["event"], detail)
+    for row in rows:
+        table.add_row(*row)
     Console(no_color=not report.color, width=160).print(table)
 
 
@@ -402,8 +423,59 @@ def lint_phases(libraries: tuple[Path, ...], **common: Any) -> None:
     """Check motion libraries: phases, boundaries, samples, footage (library.md)."""
     from mpmlc.pipeline import lint
 
-    report = _make_report(**common)
+    report = make_report(**common)
     _run(report, lambda sink: lint(tuple(libraries), sink))
+
+
+@main.command()
+@click.argument("library", metavar="LIB")
+@_report_options
+def describe(library: str, **common: Any) -> None:
+    """List a motion library's gestures: adverbs, phases, flags, durations (gestures.md).
+
+    LIB is a library.xml, a folder holding one, or a bundled character (`girl`)."""
+    from mpmlc.describe import describe as run_describe
+    from mpmlc.describe import library_argument
+
+    def body(sink: Sink) -> None:
+        text = run_describe(library_argument(library), sink)
+        if text is not None:
+            click.echo(text, nl=False)
+    _run(make_report(**common), body)
+
+
+@main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@click.option("--joints", metavar="PATTERNS", default="",
+              help="The joints to analyse: names or shell patterns, comma separated "
+                   "('Right*,Left*'); default every animated joint but the root.")
+@click.option("--animation", help="glTF: the animation to inspect (default: the first).")
+@click.option("--scale", type=click.FloatRange(min=1e-6, max=1e6), default=0.01,
+              show_default=True, help="BVH: file units to metres.")
+@click.option("--rest-at", type=click.FloatRange(min=0.0), metavar="SECONDS",
+              help="Measure distance from the pose at this time instead of the file's rest "
+                   "pose (BVH rest is the hierarchy's zero pose, often a T-pose).")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
+              help="Also write the curves and suggested boundaries as an SVG.")
+@_report_options(format_help="text: the report with a terminal plot; json: every number "
+                 "(the curves too), with diagnostics as text on stderr; sarif: diagnostics only.")
+def inspect(file: Path, joints: str, animation: str | None, scale: float,
+            rest_at: float | None, plot_path: Path | None, **common: Any) -> None:
+    """Look inside footage (BVH, glTF, GLB): joints, frames, root motion, rests, speed."""
+    from mpmlc.inspect import InspectOptions, inspect_footage, write_plot
+
+    report = make_report(**common)
+    patterns = tuple(p.strip() for p in joints.split(",") if p.strip())
+    options = InspectOptions(patterns, animation, scale, rest_at, report.format == "json")
+
+    def body(sink: Sink) -> None:
+        result = inspect_footage(file, options, sink)
+        if result is None or (plot_path is not None and not write_plot(plot_path, result, sink)):
+            return
+        if report.format != "sarif":
+            click.echo(result.text, nl=False)
+    _run(Report(**{**report.__dict__, "format": "text"}) if report.format == "json" else report,
+         body)
 
 
 @main.command()

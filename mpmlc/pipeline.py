@@ -19,10 +19,15 @@ from mpmlc.front.model import Document
 from mpmlc.front.options import FrontOptions
 
 if TYPE_CHECKING:  # each stage's options live in the stage (and import numpy there)
+    from collections.abc import Callable
+
     from mpmlc.bake.options import BakeOptions, Progress
     from mpmlc.library.types import Library, Skeleton
     from mpmlc.timeline.options import TimelineOptions
     from mpmlc.timeline.types import Timeline
+
+    # how a library file becomes a Library: load_library, or a cache of it (batch.py)
+    LoadLibrary = Callable[[Path, Sink], Library | None]
 
 
 def validate(path: Path, options: FrontOptions, sink: Sink) -> Document | None:
@@ -33,14 +38,15 @@ def validate(path: Path, options: FrontOptions, sink: Sink) -> Document | None:
 
 
 def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
-             sink: Sink) -> Timeline | None:
+             sink: Sink, load: LoadLibrary | None = None) -> Timeline | None:
     """Front end, libraries, then the reactive schedule (no poses written)."""
     document = validate(path, front, sink)
     if document is None or sink.has_errors:
         return None
-    from mpmlc.library import load_library
+    from mpmlc.library import load_library as read_library
     from mpmlc.timeline import build_timeline
 
+    load_library = load or read_library
     libraries = {}
     for entity in document.entities:
         if (entity.animated and entity.library_path is not None
@@ -97,10 +103,11 @@ def entity_bodies(document: Document, libraries: dict[Path, Library],
 
 
 def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,
-         progress: Progress | None = None) -> Timeline | None:
+         progress: Progress | None = None, load: LoadLibrary | None = None
+         ) -> Timeline | None:
     """Simulate, then evaluate every frame and write the glTF (and trace, captions)
     atomically. Returns the timeline when the output was written."""
-    timeline = simulate(path, front, options.timeline, sink)
+    timeline = simulate(path, front, options.timeline, sink, load)
     if timeline is None or sink.has_errors:
         return None
     from mpmlc.bake import bake_timeline

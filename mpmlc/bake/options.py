@@ -19,6 +19,6 @@ class BakeOptions:
     trace: Path | None = None
     captions: Path | None = None
     secondary: bool = True
+    timeline: TimelineOptions = field(default_factory=TimelineOptions)
     audio: Path | None = None  # the WAV; None: `<output stem>.wav` when the document speaks
     no_audio: bool = False
-    timeline: TimelineOptions = field(default_factory=TimelineOptions)

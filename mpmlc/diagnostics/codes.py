@@ -12,6 +12,7 @@ A `Code` is a ``str`` (its id, ``"S201"``), so it compares, sorts and renders as
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Final, Literal
 
 SeverityName = Literal["error", "warning", "note"]  # a str so this module imports nothing
@@ -36,9 +37,23 @@ class Code(str):
     def code(self) -> str:
         return str(self)
 
+    def __reduce__(self) -> tuple[Callable[[str], Code], tuple[str]]:
+        # pickled (to and from a batch's worker processes) as its id: the registered one
+        return registered, (str(self),)
+
 
 CODES: dict[str, Code] = {}
 """Every code by its id, in the order of this file."""
+
+
+def registered(code: str) -> Code:
+    """The registered Code of an id (KeyError for an unknown one).
+
+    >>> import pickle
+    >>> pickle.loads(pickle.dumps(UNKNOWN_VERB)) is UNKNOWN_VERB
+    True
+    """
+    return CODES[code]
 
 
 def _code(code: str, slug: str, severity: SeverityName, summary: str) -> Code:
@@ -92,8 +107,7 @@ BAD_ALIGN: Final = _code(
     "align without start, on a non-gesture, or naming a phase the motion lacks")
 CALL_SYNTAX: Final = _code(
     "S210", "call-syntax", ERROR, "the action text is not a call receiver.verb(args)")
-UNKNOWN_VERB: Final = _code(
-    "S211", "unknown-verb", WARNING, "an action verb mpmlc does not know (skipped when baking)")
+UNKNOWN_VERB: Final = _code("S211", "unknown-verb", ERROR, "an action verb mpmlc does not know")
 ARITY: Final = _code("S212", "arity", ERROR, "too few or too many arguments for the verb")
 ARGUMENT_TYPE: Final = _code(
     "S213", "argument-type", ERROR, "an argument of the wrong type (string, number, boolean)")
@@ -173,14 +187,17 @@ SYNC_POINT_CUT: Final = _code(
 INSTANT_RESTYLE: Final = _code(
     "T309", "instant-restyle", WARNING,
     "a zero-second setStateParameter that restyles a playing gesture: its pose jumps")
+EVENT_AFTER_END: Final = _code(
+    "T310", "event-after-end", WARNING,
+    "an outside event that comes after everything has ended (the presentation waits for it)")
 NO_SYNTHESISER: Final = _code(
-    "T310", "no-synthesiser", WARNING,
+    "T311", "no-synthesiser", WARNING,
     "eSpeak NG cannot be loaded: speech timing is estimated and the bake is silent")
 UNKNOWN_VOICE: Final = _code(
-    "T311", "unknown-voice", WARNING,
+    "T312", "unknown-voice", WARNING,
     "a voice that is neither an eSpeak NG voice nor a published voice name; the agent's "
     "default is used")
-# --- LPxxx: motion libraries (spec/library.md) ---------------------------------------------
+# --- LPxxx: motion libraries (docs/library.md) ---------------------------------------------
 LIBRARY_SCHEMA: Final = _code(
     "LP001", "library-schema", ERROR,
     "the library file is not valid against schema/motion-library.xsd")
@@ -262,3 +279,6 @@ NO_MOUTH: Final = _code(
     "a character that speaks but has neither mouth morph targets nor a jaw bone: no lip sync")
 AUDIO_WRITTEN: Final = _code(
     "G507", "audio-written", NOTE, "where the bake wrote the audio track (shown with -v)")
+
+# Notes shown without --verbose (not with --quiet): they say that the user's file changed.
+ALWAYS_SHOWN: Final = frozenset({TYPOGRAPHY_FIXED})

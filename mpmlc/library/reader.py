@@ -130,8 +130,9 @@ def _schema_errors(root: Any, file: str, lines: list[str], sink: Sink) -> bool:
             reason = f"the name '{name}' is used twice for a {tag} of this " + (
                 "library" if tag == "Motion" else "motion")
         where = element_span(file, lines, element) if element is not None else Span(file)
-        sink.error(codes.LIBRARY_SCHEMA, f"{tag or 'library'}: {reason}" if tag else reason, where,
-                   hint="see schema/motion-library.xsd and docs/library.md")
+        sink.error(codes.LIBRARY_SCHEMA, f"{tag or 'library'}: {reason}" if tag else reason,
+                   where, hint="the library format is `mpmlc schema library` (an XSD); "
+                   "`mpmlc describe` shows a library that reads")
     return found
 
 

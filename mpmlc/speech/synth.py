@@ -8,7 +8,7 @@ audio. With `seconds=` the text is spoken at the rate that fits (within eSpeak N
 80-450 wpm) and the audio is cut or padded to exactly that long.
 
 Without the library every utterance falls back to `word_timings` (the estimate of
-mpmlc.speech.estimate) and has no audio; one warning (T310) says so. The synthesis is
+mpmlc.speech.estimate) and has no audio; one warning (T311) says so. The synthesis is
 cached per (voice, rate, pitch, text) for the whole bake, across scheduler passes.
 """
 
@@ -115,7 +115,7 @@ class Speech:
     def for_document(document: Document, sink: Sink,
                      library: str | None = DEFAULT_LIBRARY) -> Speech:
         """Load the library and pick the speaking agents' voices. `library` None: estimate
-        on purpose (no warning); a library that cannot be loaded: estimate, T310."""
+        on purpose (no warning); a library that cannot be loaded: estimate, T311."""
         speakers = _speakers(document)
         engine = Synthesizer.start(library) if library and speakers else None
         if speakers and library and engine is None:

@@ -206,7 +206,7 @@ def test_without_the_library_one_warning_and_estimates(tmp_path: Path,
     result = CliRunner().invoke(main, ["bake", str(SAMPLES / "dialogue.mpml"), "-o", str(out),
                                        "--trace", str(tmp_path / "d.json")])
     assert result.exit_code == 0, result.output
-    assert result.output.count("T310") == 1 and "apt-get install" in result.output
+    assert result.output.count("T311") == 1 and "apt-get install" in result.output
     assert not out.with_suffix(".wav").exists()
     trace = json.loads((tmp_path / "d.json").read_text("utf-8"))
     assert trace["synthesiser"] == "estimate"

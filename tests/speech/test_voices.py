@@ -1,5 +1,5 @@
 """Voices: published names map to distinct eSpeak NG voices, eSpeak NG's own names are
-taken, an unknown name is T311 and the default, agents without a voice get distinct
+taken, an unknown name is T312 and the default, agents without a voice get distinct
 defaults, speech_rate sets the rate; the trace says which; synthesis is cached."""
 
 from __future__ import annotations
@@ -60,10 +60,10 @@ def test_published_names_are_distinct_voices() -> None:
     assert len({v for v, _ in PUBLISHED.values()}) == len(PUBLISHED)
 
 
-def test_unknown_voice_is_T311_and_defaults_are_distinct(tmp_path: Path) -> None:
+def test_unknown_voice_is_T312_and_defaults_are_distinct(tmp_path: Path) -> None:
     voices, output = simulate(tmp_path, doc(
         ("a", '<Property name="voice">Zelda</Property>'), ("b", ""), ("c", "")))
-    assert "warning[T311]" in output and "v.mpml:1:" in output and "Zelda" in output
+    assert "warning[T312]" in output and "v.mpml:1:" in output and "Zelda" in output
     assert voices["a"]["origin"] == "unknown"
     names = [(voices[n]["voice"], voices[n]["pitch"]) for n in "abc"]
     assert len(set(names)) == 3
@@ -92,12 +92,12 @@ def test_synthesis_is_cached_per_voice_rate_and_text(tmp_path: Path) -> None:
     assert len(speech._cache) == 2
 
 
-def test_a_huge_voice_name_is_T311_not_a_crash(tmp_path: Path) -> None:
+def test_a_huge_voice_name_is_T312_not_a_crash(tmp_path: Path) -> None:
     """eSpeak NG 1.51 overflows a buffer on a voice name of a few thousand characters
     (the worker died before names were checked): it is an unknown voice."""
     huge = "x" * 5000
     voices, output = simulate(tmp_path, doc(("a", f'<Property name="voice">{huge}</Property>')))
-    assert "warning[T311]" in output and voices["a"]["origin"] == "unknown"
+    assert "warning[T312]" in output and voices["a"]["origin"] == "unknown"
     assert voices["a"]["synthesiser"].startswith("eSpeak NG")
 
 

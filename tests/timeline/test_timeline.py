@@ -192,15 +192,17 @@ def test_sync_cycle_is_T302() -> None:
     assert tl is None and [d.code for d in sink.errors] == ["T302"]
 
 
-def test_unknown_verb_is_skipped_and_reported_once_by_the_front_end() -> None:
-    """The front end warns S211; the timeline skips the action without a second report
-    (it was T307 as well)."""
+def test_unknown_verb_is_reported_once_by_the_front_end() -> None:
+    """The front end's S211 is an error (issue 19), so the call gets no node; the timeline
+    (reached only by building it directly) runs the action as nothing, without a second
+    report (it was T307 as well)."""
     doc = document([agent("yuki")], [task("t", act('yuki.dance(2)'), act('yuki.wait(1)'))], ("t",))
+    assert doc.tasks[0].actions[0].node is None
     tl, sink = build(doc)
     assert tl is not None and sink.diagnostics == []
     assert tl.duration == 1.0
-    skipped = [e for e in tl.events if e.event == "skipped"]
-    assert [(e.time, e.detail) for e in skipped] == [(0.0, {"verb": "dance"})]
+    dance = [(e.time, e.event) for e in tl.events if e.action == "yuki.dance(2)"]
+    assert dance == [(0.0, "end")]  # never started, ended at once: it takes no time
 
 
 def test_request_during_transition_starts_a_new_one() -> None:
@@ -281,7 +283,8 @@ def test_aligned_gesture_never_begins_before_its_task() -> None:
              on=("p",))], ("idle",), ("p",))
     tl, sink = build(doc, (("p", 2.0),))
     assert tl is not None
-    assert [d.code for d in sink.diagnostics] == ["T303"]
+    # T310: the event comes at 2.0 s, after the idle task ended everything at 0.5 s
+    assert [d.code for d in sink.diagnostics] == ["T310", "T303"]
     begin = next(e.time for e in tl.events if e.event == "start" and e.action == "b")
     assert begin == 2.0
     missed = next(e for e in tl.events if e.event == "align-missed")
