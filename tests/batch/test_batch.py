@@ -49,7 +49,9 @@ def test_bake_many_writes_each_and_reports_each_failure_once(documents: list[Pat
         (f"{MISTAKE}:23:27: error[S220]: the motion library of 'ken' has no motion 'wave' "
          "[2 errors, 0 warnings]"),
         f"baked 4 of 6 documents into {out}; 2 failed"]
-    assert sorted(p.name for p in out.iterdir()) == [p.stem + ".glb" for p in documents]
+    # each document speaks: its audio track beside its GLB (docs/speech.md)
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        p.stem + ext for p in documents for ext in (".glb", ".wav"))
 
 
 def test_each_output_is_the_bytes_of_a_bake_on_its_own(documents: list[Path],
@@ -88,7 +90,7 @@ def test_exit_status_is_the_worst(documents: list[Path], tmp_path: Path,
     assert f"mpmlc: internal error on {documents[1]}; run again with --debug" in result.stderr
     assert f"{MISTAKE}:23:27: error[S220]" in result.stderr
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        p.stem + ".glb" for p in documents if p != documents[1])
+        p.stem + ext for p in documents if p != documents[1] for ext in (".glb", ".wav"))
 
 
 def test_usage_errors(documents: list[Path], tmp_path: Path) -> None:
@@ -127,8 +129,9 @@ def test_sigterm_leaves_no_partial_output(tmp_path: Path) -> None:
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130 and err.endswith("mpmlc: interrupted\n"), err
     names = os.listdir(out)
-    assert names and all(n.endswith(".glb") for n in names), names  # no temporary files
-    assert len(names) < 40
+    # no temporary files: only whole GLBs and their audio tracks
+    assert names and all(n.endswith((".glb", ".wav")) for n in names), names
+    assert len([n for n in names if n.endswith(".glb")]) < 40
 
 
 def test_a_chunk_loads_a_library_once_while_its_files_are_unchanged(tmp_path: Path) -> None:
