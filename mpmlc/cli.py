@@ -20,6 +20,7 @@ import click
 
 from mpmlc import __version__
 from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span
+from mpmlc.diagnostics.lines import split_lines
 from mpmlc.diagnostics.render import (SourceCache, plain, render_json, render_sarif,
                                       render_text, summary)
 
@@ -217,7 +218,7 @@ def _read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float],
     if path is None:
         return ()
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        lines = split_lines(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as exc:
         sink.error("T304", f"cannot read the events file: {exc.__class__.__name__}",
                    Span(str(path)))

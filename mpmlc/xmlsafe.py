@@ -14,6 +14,7 @@ from pathlib import Path
 from lxml import etree
 
 from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics.lines import line_column, normalise_ends, split_lines
 
 MAX_BYTES = 32 * 1024 * 1024  # far above any real presentation or library
 MAX_DEPTH = 64  # the dialects nest 6 deep; deeper is hostile or broken
@@ -72,12 +73,6 @@ def read_bytes(path: Path, sink: Sink, code: str) -> bytes | None:
     return data
 
 
-def _line_col(data: bytes, offset: int) -> tuple[int, int]:
-    line = data.count(b"\n", 0, offset) + 1
-    start = data.rfind(b"\n", 0, offset) + 1
-    return line, len(data[start:offset].decode("utf-8", errors="replace")) + 1
-
-
 def check_encoding(data: bytes, file: str, sink: Sink, code: str) -> str | None:
     """Decode as UTF-8 (the only encoding accepted); None with a diagnostic otherwise."""
     if data.startswith((b"\xff\xfe", b"\xfe\xff")) or data[:2] in (b"<\x00", b"\x00<"):
@@ -98,7 +93,7 @@ def check_encoding(data: bytes, file: str, sink: Sink, code: str) -> str | None:
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        line, column = _line_col(data, exc.start)
+        line, column = line_column(data, exc.start)
         sink.error(_pick(code, "X102"),
                    f"invalid UTF-8 (byte 0x{data[exc.start]:02x})", Span.at(file, line, column),
                    hint="save the file as UTF-8")
@@ -109,20 +104,21 @@ def parse(data: bytes, file: str, sink: Sink, code: str) -> etree._Element | Non
     """Parse already-checked bytes; DTDs and entity declarations are refused up front."""
     dtd = _DTD_MARKUP.search(data)
     if dtd:
-        line, column = _line_col(data, dtd.start())
+        line, column = line_column(data, dtd.start())
         sink.error(_pick(code, "X105"),
                    "DOCTYPE and entity declarations are not allowed (they are refused for "
                    "safety, and MPML3D needs none)", Span.at(file, line, column,
                                                              len(dtd.group(0))),
                    hint="remove the <!DOCTYPE ...> declaration")
         return None
+    data = normalise_ends(data)  # libxml2 counts LF only; XML ends lines at CR too
     try:
         root = etree.fromstring(data, _parser())
     except etree.XMLSyntaxError as exc:
         line, column = exc.position if exc.position else (exc.lineno or 0, 1)
-        message = str(exc.msg).split(", line ")[0] if exc.msg else "not well-formed XML"
-        sink.error(code, f"the XML is not well-formed: {message}",
-                   Span.at(file, line or 1, max(column, 1)))
+        line, column = _inside(data, line or 1, max(column, 1))
+        sink.error(code, f"the XML is not well-formed: {reword(str(exc.msg or ''))}",
+                   Span.at(file, line, column))
         return None
     if _too_deep(root):
         depth = _depth(root)
@@ -131,6 +127,57 @@ def parse(data: bytes, file: str, sink: Sink, code: str) -> etree._Element | Non
                    Span.at(file, root.sourceline or 1))
         return None
     return root
+
+
+_PARSER_WORDS: tuple[tuple[str, str], ...] = (
+    (r"Opening and ending tag mismatch: (\S+) line (\d+) and (\S+)",
+     r"</\3> closes <\1>, which was opened on line \2; write </\1> first"),
+    (r"Premature end of data in tag (\S+) line (\d+)",
+     r"the file ends inside <\1>, opened on line \2"),
+    (r"EndTag: '</' not found", "the file ends before the last element is closed"),
+    (r"Extra content at the end of the document",
+     "there is content after the root element ends"),
+    (r"StartTag: invalid element name",
+     "'<' must start an element name (write &lt; for a literal <)"),
+    (r"AttValue: \" or ' expected", "an attribute value must be in quotes"),
+    (r"Couldn't find end of Start Tag (\S+).*", r"the start tag <\1> is not closed with >"),
+    (r"xmlParseEntityRef: no name", "a lone '&': write &amp;"),
+    (r"EntityRef: expecting ';'", "a lone '&': write &amp;"),
+    (r"Specification mandates value for attribute (\S+)",
+     r"the attribute '\1' needs a value, as in \1=\"...\""),
+    (r"attributes construct error", "an attribute is malformed (name=\"value\" expected)"),
+    (r"Attribute (\S+) redefined", r"the attribute '\1' is given twice"),
+    (r"Start tag expected, '<' not found", "the file does not start with an element"),
+    (r"Comment not terminated", "a comment is not closed with -->"),
+    (r"Double hyphen within comment", "'--' inside a comment ends it early; write '- -'"),
+)
+
+
+def reword(message: str) -> str:
+    """libxml2's message in plain words, on one line and without the file's content
+    (libxml2 appends some of it after a newline), or a short generic phrase.
+
+    >>> reword("Attribute x redefined, line 2, column 15")
+    "the attribute 'x' is given twice"
+    >>> reword("CData section not finished\\n]]secret, line 1, column 15")
+    'CData section not finished'
+    """
+    detail = message.split(", line ")[0].split("\n")[0].strip()
+    detail = "".join(c for c in detail if c.isprintable())[:160]
+    for pattern, words in _PARSER_WORDS:
+        m = re.search(pattern, detail)
+        if m:
+            return m.expand(words)
+    return detail or "not well-formed XML"
+
+
+def _inside(data: bytes, line: int, column: int) -> tuple[int, int]:
+    """A parser position clamped into the file: at the end of the file libxml2 points
+    one line past the last (after its final line end)."""
+    lines = split_lines(data.decode("utf-8", errors="replace"))
+    if lines and line > len(lines):
+        return len(lines), len(lines[-1]) + 1
+    return line, column
 
 
 # an element MAX_DEPTH + 1 deep (the root is 1 deep): one XPath in libxml2 instead of a

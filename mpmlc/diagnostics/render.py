@@ -13,6 +13,7 @@ from pathlib import Path
 from mpmlc import __version__
 from mpmlc.diagnostics.codes import CODES
 from mpmlc.diagnostics.core import Diagnostic, Severity
+from mpmlc.diagnostics.lines import split_lines
 
 Styled = list[tuple[str, str]]  # (text, style name: "" plain, or error/warning/note/code/...)
 
@@ -38,7 +39,7 @@ class SourceCache:
             try:
                 with open(file, "rb") as handle:
                     data = handle.read(8 * 1024 * 1024)
-                self._lines[file] = data.decode("utf-8", errors="replace").splitlines()
+                self._lines[file] = split_lines(data.decode("utf-8", errors="replace"))
             except OSError:
                 self._lines[file] = None
         lines = self._lines[file]

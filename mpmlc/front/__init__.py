@@ -45,46 +45,6 @@ def _read(path: Path, sink: Sink) -> tuple[bytes, str] | None:
     return data, text
 
 
-_PARSER_WORDS: tuple[tuple[str, str], ...] = (
-    (r"Opening and ending tag mismatch: (\S+) line (\d+) and (\S+)",
-     r"</\3> closes <\1>, which was opened on line \2; write </\1> first"),
-    (r"Premature end of data in tag (\S+) line (\d+)",
-     r"the file ends inside <\1>, opened on line \2"),
-    (r"EndTag: '</' not found", "the file ends before the last element is closed"),
-    (r"Extra content at the end of the document",
-     "there is content after the root element ends"),
-    (r"StartTag: invalid element name",
-     "'<' must start an element name (write &lt; for a literal <)"),
-    (r"AttValue: \" or ' expected", "an attribute value must be in quotes"),
-    (r"Couldn't find end of Start Tag (\S+).*", r"the start tag <\1> is not closed with >"),
-    (r"xmlParseEntityRef: no name", "a lone '&': write &amp;"),
-    (r"EntityRef: expecting ';'", "a lone '&': write &amp;"),
-    (r"Specification mandates value for attribute (\S+)",
-     r"the attribute '\1' needs a value, as in \1=\"...\""),
-    (r"attributes construct error", "an attribute is malformed (name=\"value\" expected)"),
-    (r"Attribute (\S+) redefined", r"the attribute '\1' is given twice"),
-    (r"Start tag expected, '<' not found", "the file does not start with an element"),
-    (r"Comment not terminated", "a comment is not closed with -->"),
-    (r"Double hyphen within comment", "'--' inside a comment ends it early; write '- -'"),
-)
-
-
-def _reword(d: Any) -> Any:
-    """libxml2's not-well-formed messages in plain words (the rest are kept, trimmed)."""
-    import re
-    from dataclasses import replace
-
-    if d.code != "X103":
-        return d
-    prefix = "the XML is not well-formed: "
-    detail = d.message[len(prefix):] if d.message.startswith(prefix) else d.message
-    for pattern, words in _PARSER_WORDS:
-        m = re.search(pattern, detail)
-        if m:
-            return replace(d, message=prefix + m.expand(words))
-    return d
-
-
 def _parse(text: str, file: str, sink: Sink) -> Any:
     """Parse; when that fails because of typographic characters in markup, one X104 per
     character instead of the parser's first complaint."""
@@ -99,7 +59,7 @@ def _parse(text: str, file: str, sink: Sink) -> Any:
         return None
     spots = [s for s in markup_spots(text) if not s.silent]
     if not spots:
-        sink.extend([_reword(d) for d in scratch.diagnostics])
+        sink.extend(scratch.diagnostics)
         return None
     source = Source(file, text)
     for spot in spots:
@@ -116,7 +76,7 @@ def _parse(text: str, file: str, sink: Sink) -> Any:
     again = Sink()
     if parse(fixed.encode("utf-8"), file, again, "X103") is None:
         # something else is wrong as well: say so, once
-        sink.extend([_reword(d) for d in again.diagnostics if d.code != "X104"][:1])
+        sink.extend([d for d in again.diagnostics if d.code != "X104"][:1])
     return None
 
 
@@ -214,6 +174,9 @@ def load_document(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] = (),
     read = _read(path, sink)
     if read is None:
         return None
+    from mpmlc.front.build import textual_secrets
+
+    sink.redact.update(textual_secrets(read[1]))  # before the parse: it may fail
     # the build makes many small objects and no cycles: the cyclic collector would only
     # rescan them (a third of the time on a 6 MB document)
     collecting = gc.isenabled()

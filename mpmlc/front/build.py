@@ -45,6 +45,31 @@ def is_secret(name: str) -> bool:
     return bool(_SECRET.search(name))
 
 
+# a Property start tag and the text after it, found in the raw text: a document that
+# does not parse (or not yet) still has its credentials masked in the source lines shown
+_PROPERTY_TEXT = re.compile(
+    r"<Property\b[^<>]*?\bname\s*=\s*([\"'])([^\"'<>]*)\1[^<>]*>([^<]*)")
+_REFERENCE = re.compile(r"&(#x[0-9A-Fa-f]{1,6}|#[0-9]{1,7}|lt|gt|amp|quot|apos);")
+
+
+def textual_secrets(text: str) -> set[str]:
+    """The values of password-like properties, read textually (before any parse): as
+    written, stripped, and with character references decoded.
+
+    >>> sorted(textual_secrets("<Property name='api_token' > a&amp;b</Propertyy>"))
+    ['a&amp;b', 'a&b']
+    """
+    from html import unescape
+
+    found = set()
+    for m in _PROPERTY_TEXT.finditer(text):
+        if is_secret(m.group(2)):
+            raw = m.group(3).strip()
+            if raw:
+                found |= {raw, _REFERENCE.sub(lambda r: unescape(r.group(0)), raw)}
+    return found
+
+
 def numbers(text: str) -> list[tuple[str, int, int]]:
     """The tokens of a comma and/or space separated list, with their offsets.
 

@@ -51,6 +51,7 @@ def _assertions_hold(root: Any) -> bool:
 def read_library_decl_fast(path: Path, sink: Sink) -> LibraryDecl | None:
     """Same result as read_library_decl; fast when the library is valid."""
     from mpmlc.library import reader
+    from mpmlc.diagnostics.lines import split_lines
     from mpmlc.xmlsafe import check_encoding, parse, read_bytes
 
     schema = _schema()
@@ -63,7 +64,7 @@ def read_library_decl_fast(path: Path, sink: Sink) -> LibraryDecl | None:
         if root is not None and not scratch.diagnostics and schema.validate(root):
             try:
                 if _assertions_hold(root):
-                    decl: LibraryDecl = build(root, path, text.splitlines())  # type: ignore[union-attr]
+                    decl: LibraryDecl = build(root, path, split_lines(text))  # type: ignore[arg-type]
                     return decl
             except (TypeError, ValueError):
                 pass

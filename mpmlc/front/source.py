@@ -13,6 +13,7 @@ from bisect import bisect_right
 from itertools import accumulate
 
 from mpmlc.diagnostics import Span
+from mpmlc.diagnostics.lines import line_starts
 
 # a start tag with its attributes; comments, CDATA and PIs are matched so they are skipped
 _MARKUP = re.compile(
@@ -80,7 +81,7 @@ class Source:
         self.file = file
         self.text = text
         if "\r" in text:
-            self._starts = [0] + [m.end() for m in re.finditer(r"\r\n|\n|\r", text)]
+            self._starts = line_starts(text)
         else:  # the same starts from the line lengths, in a third of the time (6 MB: 50 ms)
             self._starts = [0, *accumulate(len(line) + 1 for line in text.split("\n"))]
             self._starts.pop()  # the "start" one past the end

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics.lines import split_lines
 from mpmlc.library.footage import Footage, read_regular_file
 from mpmlc.motion import quat
 
@@ -112,7 +113,7 @@ def _parse_hierarchy(toks: list[tuple[str, int]]) -> tuple[list[BvhJoint], int]:
                 raise _BvhError(line, "'{' without ROOT, JOINT or End Site before it")
             if pending.get("end"):
                 stack.append(-2)
-                pending = {"end_of": stack[-2]}
+                pending = None  # a second '{' after an End Site opens nothing
             else:
                 joints.append(BvhJoint(str(pending["name"]), int(pending["parent"]),  # type: ignore[call-overload]
                                        (0.0, 0.0, 0.0), (), None, int(pending["line"])))  # type: ignore[call-overload]
@@ -198,7 +199,7 @@ def read_bvh(path: Path, sink: Sink, span: Span, label: str | None = None) -> Bv
         sink.error("LP002", f"{label}: cannot read the footage ({exc.strerror or exc})", span,
                    hint="check the footage path, relative to the library file")
         return None
-    lines = text.splitlines()
+    lines = split_lines(text)
     try:
         return _parse(path, lines, sink, span, label)
     except _BvhError as exc:

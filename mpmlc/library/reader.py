@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics.lines import split_lines
 from mpmlc.library.decl import AdverbDecl, LibraryDecl, MotionDecl, PhaseDecl, SampleDecl
 from mpmlc.xmlsafe import check_encoding, parse, read_bytes
 
@@ -107,6 +108,33 @@ def parse_position(text: str) -> tuple[float, ...]:
     return tuple(float(part) for part in _NUMBER_SPLIT.split(text.strip()) if part)
 
 
+# the numeric attributes the reader converts with float(); xs:double (libxml2's and
+# xmlschema's) also accepts spellings such as "1e", "1E+" or "1.e" that Python does not
+_NUMERIC = {"MotionLibrary": ("transitionRate", "skeletonScale"), "Sample": ("scale",),
+            "Boundary": ("time",), "Adverb": ("min", "max", "default")}
+
+
+def _unreadable_numbers(root: Any, file: str, lines: list[str], sink: Sink) -> bool:
+    """LP001 for every numeric attribute that is not a finite number Python can read."""
+    found = False
+    for element in root.iter(*_NUMERIC):
+        for name in _NUMERIC[element.tag]:
+            value = element.get(name)
+            if value is not None and _finite(value) is None:
+                found = True
+                sink.error("LP001", f"{element.tag}: {name}='{value[:40]}' is not a finite "
+                           "number", element_span(file, lines, element),
+                           hint="write a decimal number such as 0.5 or 1e-3")
+        if element.tag == "Sample":
+            for part in _NUMBER_SPLIT.split(element.get("position", "").strip()):
+                if part and _finite(part) is None:
+                    found = True
+                    sink.error("LP001", f"Sample: position '{part[:40]}' is not a finite "
+                               "number", element_span(file, lines, element),
+                               hint="write the coordinates as decimal numbers")
+    return found
+
+
 def _schema_errors(root: Any, file: str, lines: list[str], sink: Sink) -> bool:
     if _surely_valid(root):
         return False
@@ -145,8 +173,8 @@ def read_library_decl(path: Path, sink: Sink) -> LibraryDecl | None:
     root = parse(data, file, sink, "LP001")
     if root is None:
         return None
-    lines = text.splitlines()
-    if _schema_errors(root, file, lines, sink):
+    lines = split_lines(text)
+    if _schema_errors(root, file, lines, sink) or _unreadable_numbers(root, file, lines, sink):
         return None
     return _build(root, path, lines)
 
