@@ -283,6 +283,7 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
     report = _make_report(**common)
     if output.suffix.lower() not in (".glb", ".gltf"):
         raise click.BadParameter(f"'{output}' must end in .glb or .gltf", param_hint="-o")
+    _check_output_paths(file, (("-o", output), ("--trace", trace), ("--captions", captions)))
     _terminate_as_interrupt()
 
     def body(sink: Sink) -> None:
@@ -290,10 +291,35 @@ def bake(file: Path, output: Path, resource_dirs: tuple[Path, ...],
         if sink.has_errors:
             return
         options = BakeOptions(output, fps, tolerance, trace, captions, not no_secondary,
-                              timeline)
+                              timeline, strict=report.strict)
         with _progress(report) as progress:
             run_bake(file, FrontOptions(tuple(resource_dirs)), options, sink, progress)
     _run(report, body)
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether two paths name one file: the same path once resolved, or, when both exist,
+    the same inode (a hard link, a case-insensitive file system)."""
+    try:
+        if a.resolve() == b.resolve():
+            return True
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except (OSError, RuntimeError):
+        return False
+
+
+def _check_output_paths(document: Path, outputs: Sequence[tuple[str, Path | None]]) -> None:
+    """Two outputs on one path, or an output on the input document, is a usage error
+    (exit 2), found before anything is read or written: the last one written would win."""
+    given = [(flag, path) for flag, path in outputs if path is not None]
+    for i, (flag, path) in enumerate(given):
+        if _same_file(path, document):
+            raise click.UsageError(f"{flag} '{path}' is the input document; choose another "
+                                   "output path")
+        for other_flag, other in given[:i]:
+            if _same_file(path, other):
+                raise click.UsageError(f"{other_flag} and {flag} name the same file "
+                                       f"'{path}'; give each output its own path")
 
 
 class _progress:

@@ -7,6 +7,7 @@ data under mpmlc/resources/ either way.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -26,6 +27,23 @@ def schema_path(name: str = "mpml3d") -> Path:
         if candidate.is_file():
             return candidate
     raise FileNotFoundError(f"{filename} is not shipped with this installation")
+
+
+NAME_MAX = 255  # bytes in one file name (Linux, macOS, Windows: ENAMETOOLONG beyond)
+PATH_MAX = 4095  # bytes in a whole path
+
+
+def name_too_long(path: str | Path) -> bool:
+    """Whether the system would refuse the path with "File name too long" (ENAMETOOLONG):
+    a name of more than 255 bytes, or a path of more than 4095. Python 3.11's
+    `Path.exists` and `is_file` raise that error instead of answering False, so every
+    resolver asks this first.
+
+    >>> name_too_long("chars/" + "x" * 255 + ".glb"), name_too_long("chars/girl.glb")
+    (True, False)
+    """
+    text = os.fsencode(str(path))
+    return len(text) > PATH_MAX or any(len(part) > NAME_MAX for part in text.split(b"/"))
 
 
 def bundled_resources() -> Path:

@@ -43,6 +43,7 @@ class BakeOptions:
     captions: Path | None = None
     secondary: bool = True
     timeline: TimelineOptions = field(default_factory=TimelineOptions)
+    strict: bool = False  # --strict: a warning fails the bake before anything is written
 
 
 Progress = Callable[[float], None]  # called with the fraction done, 0..1
@@ -82,7 +83,7 @@ def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,
     """Simulate, then evaluate every frame and write the glTF (and trace, captions)
     atomically. Returns the timeline when the output was written."""
     timeline = simulate(path, front, options.timeline, sink)
-    if timeline is None or sink.has_errors:
+    if timeline is None or sink.has_errors or (options.strict and sink.warnings):
         return None
     from mpmlc.bake import bake_timeline
 

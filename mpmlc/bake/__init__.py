@@ -116,6 +116,8 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
                    hint="lower --fps, or bake a shorter presentation")
         return False
     files = render_outputs(timeline, options, progress, frozenset(sink.redact))
+    if options.strict and sink.warnings:  # warnings fail a --strict bake: write nothing
+        return False
     try:
         write_all(files)
     except OSError as exc:

@@ -26,12 +26,14 @@ import numpy as np
 from mpmlc.library.types import MotionData
 from mpmlc.motion import quat
 from mpmlc.motion.sampling import sample_rotations
+from mpmlc.timeline.state import mapped
 from mpmlc.timeline.types import EntityTrack
 
 
 # The rate is integrated on this fixed grid (Hz), so the phase of a layer at a time never
 # depends on the frame rate the user asked for.
 _RATE_GRID_HZ = 240.0
+MAX_RATE = 1e6  # a bound layer's rate: its footage played a million times too fast at most
 
 
 def secondary_motions(track: EntityTrack) -> list[MotionData]:
@@ -51,8 +53,7 @@ def slot_values(track: EntityTrack, motion: MotionData, slot: str,
                 curve = track.state.get(parameter.name)
                 x = curve.values(times) if curve is not None \
                     else np.full(times.shape, parameter.default)
-                return np.maximum(np.polyval(np.asarray(binding.mapping, dtype=np.float64), x),
-                                  0.0)
+                return mapped(binding.mapping, x, 0.0, MAX_RATE)
     adverb = motion.decl.adverb(slot)
     return max(float(adverb.default), 0.0) if adverb is not None else 1.0
 

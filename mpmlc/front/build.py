@@ -274,7 +274,11 @@ class Builder:
         if found.path is not None:
             return found.path
         what = "model" if kind == "model" else "motion library"
-        if found.escaped:
+        if found.too_long:
+            self.sink.error("S250", f"the {what} '{value[:60]}...' is not found: its file "
+                            "name is too long for the file system", span,
+                            hint="a file name has at most 255 bytes, a path 4095")
+        elif found.escaped:
             self.sink.error("S251", f"the {what} '{value}' leaves the document folder and "
                             "every resource folder", span,
                             hint="put the file beside the document or in a --resources folder")
@@ -306,9 +310,19 @@ class Builder:
 
     def state_parameter(self, element: Any, decl: LibraryDecl | None,
                         bound: dict[tuple[str, str], Span], human: bool) -> StateParameter | None:
-        low, high, default = (float(element.get(k)) for k in ("min", "max", "default"))
         name = element.get("name")
         span = self.locate.element(element)
+        values = {k: _finite(element.get(k, "").strip()) for k in ("min", "max", "default")}
+        for key, value in values.items():
+            if value is None:  # 1e309 or 5000 digits read as infinity: no range at all
+                self.sink.error("S216", f"state parameter '{name}': {key}="
+                                f"'{element.get(key, '')[:40]}' is not a finite number",
+                                self.locate.attribute(element, key),
+                                hint="a state parameter's min, max and default are finite "
+                                "numbers (at most about 1.8e308)")
+        if None in values.values():
+            return None
+        low, high, default = (float(values[k] or 0.0) for k in ("min", "max", "default"))
         if not low <= default <= high:
             which = "min" if default < low else "max"
             self.sink.error("X112", f"state parameter '{name}': min <= default <= max does not "

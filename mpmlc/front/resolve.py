@@ -13,6 +13,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from mpmlc.paths import name_too_long
+
 MODEL_SUFFIXES = (".glb", ".gltf")
 
 
@@ -22,6 +24,7 @@ class Resolution:
 
     path: Path | None
     escaped: bool = False  # the name pointed outside every root
+    too_long: bool = False  # a file name longer than the system allows (ENAMETOOLONG)
     tried: tuple[str, ...] = ()  # where it was looked for (for the hint)
 
 
@@ -83,6 +86,8 @@ def _bare(name: str, root: Path, kind: str) -> Path | None:
 def resolve(value: str, roots: tuple[Path, ...], kind: str) -> Resolution:
     """Find the file a `model` or `motions` resource names (see the module docstring)."""
     value = value.strip()
+    if name_too_long(value) or (is_bare(value) and name_too_long(value + ".gltf")):
+        return Resolution(None, too_long=True)
     real_roots = []
     for root in roots:
         try:

@@ -33,6 +33,7 @@ from mpmlc.diagnostics import Sink, Span
 from mpmlc.library.footage import (Footage, check_finite, check_unit, find_flips,
                                    read_regular_file)
 from mpmlc.motion import quat, sampling
+from mpmlc.paths import name_too_long
 
 MAX_BYTES = 512 * 1024 * 1024
 DENSE_HZ = 120.0
@@ -96,6 +97,8 @@ def _resolve_uri(path: Path, uri: str) -> bytes:
             raise GltfError("a data: URI whose base64 does not decode") from None
     if "://" in uri or uri.startswith(("/", "\\")):
         raise GltfError(f"buffer URI '{uri[:80]}' is not a relative file path (refused)")
+    if name_too_long(unquote(uri)):
+        raise GltfError(f"buffer URI '{uri[:80]}...': its file name is too long (refused)")
     folder = path.parent.resolve()
     target = (folder / unquote(uri)).resolve()
     if not target.is_relative_to(folder):

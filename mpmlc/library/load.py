@@ -20,6 +20,7 @@ from mpmlc.library.reader import read_library_decl
 from mpmlc.library.types import Library, MotionData, Skeleton
 from mpmlc.motion import quat
 from mpmlc.motion.blend import SampleTrack
+from mpmlc.paths import name_too_long
 
 
 @dataclass
@@ -42,7 +43,7 @@ def resolve(library: Path, relative: str) -> Path | None:
     symlinks are resolved, inside its folder; None (refused) for an absolute path or one
     that leaves the folder, so nothing outside a library is ever read."""
     given = Path(relative)
-    if given.is_absolute() or not relative.strip():
+    if given.is_absolute() or not relative.strip() or name_too_long(relative):
         return None
     folder = library.parent.resolve()
     try:
@@ -53,6 +54,11 @@ def resolve(library: Path, relative: str) -> Path | None:
 
 
 def _refused(what: str, value: str, library: Path, span: Span, sink: Sink) -> None:
+    if name_too_long(value):
+        sink.error("LP002", f"{what} '{value[:60]}...' is refused: its file name is too "
+                   "long for the file system", span,
+                   hint="a file name has at most 255 bytes, a path 4095")
+        return
     sink.error("LP002", f"{what} '{value[:200]}' leaves the library's folder (refused)", span,
                hint=f"footage and skeleton paths are relative to the library file and stay "
                     f"in its folder ({library.parent})")

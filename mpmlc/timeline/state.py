@@ -93,9 +93,31 @@ class AdverbSpec:
         out = np.tile(base, (times.shape[0], 1))
         for d, param, mapping in self.bound:
             x = curves[param].values(times)
-            out[:, d] = np.clip(np.polyval(np.asarray(mapping, dtype=np.float64), x),
-                                self.lo[d], self.hi[d])
+            out[:, d] = mapped(mapping, x, self.lo[d], self.hi[d])
         return out
+
+
+def mapped(mapping: tuple[float, ...], x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """A binding's polynomial at the state values `x (Q,)`, clamped to lo..hi. Where it
+    overflows float64 (1e308 squared), the value saturates towards the sign of its
+    leading term instead of becoming infinity or NaN (inf - inf) with a numpy warning.
+
+    >>> mapped((1.0, 0.0, 0.0), np.array([2.0, 1e308, -1e308]), 0.0, 10.0).tolist()
+    [4.0, 10.0, 10.0]
+    >>> mapped((-1.0, 0.0, 0.0), np.array([1e308]), -5.0, 5.0).tolist()
+    [-5.0]
+    """
+    coefficients = np.asarray(mapping, dtype=np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = np.polyval(coefficients, x)
+    bad = ~np.isfinite(y)
+    if bad.any():
+        nonzero = np.flatnonzero(coefficients)
+        lead = coefficients[nonzero[0]] if nonzero.size else 0.0
+        degree = len(coefficients) - 1 - (nonzero[0] if nonzero.size else 0)
+        sign = np.sign(lead) * np.sign(x[bad]) ** degree
+        y[bad] = np.where(sign >= 0, np.inf, -np.inf)
+    return np.clip(y, lo, hi)
 
 
 def adverb_spec(entity: Entity, motion: MotionData,

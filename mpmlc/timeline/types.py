@@ -10,6 +10,7 @@ times asked for, never on the frame rate, so every client sees the same motion.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Protocol
@@ -72,18 +73,30 @@ class StateCurve:
                     tm = times[mask]
                     if t1 > t0:
                         u = np.clip((tm - t0) / (t1 - t0), 0.0, 1.0)
-                        out[mask] = v0 + (v1 - v0) * (u * u * (3.0 - 2.0 * u))
+                        out[mask] = _between(v0, v1, u * u * (3.0 - 2.0 * u))
                     else:
                         out[mask] = v1
                 return out
         for t0, t1, v0, v1 in self.ramps:
             if t1 > t0:
                 u = np.clip((times - t0) / (t1 - t0), 0.0, 1.0)
-                ramp = v0 + (v1 - v0) * (u * u * (3.0 - 2.0 * u))
+                ramp = _between(v0, v1, u * u * (3.0 - 2.0 * u))
             else:
                 ramp = np.full(times.shape, v1)
             out = np.where(times >= t0, ramp, out)
         return out
+
+
+def _between(v0: float, v1: float, s: np.ndarray) -> np.ndarray:
+    """v0 + (v1 - v0) * s; when v1 - v0 overflows (a ramp from -1e308 to 1e308) the same
+    value as (1 - s) * v0 + s * v1, which stays finite.
+
+    >>> _between(-1e308, 1e308, np.array([0.0, 0.5, 1.0])).tolist()
+    [-1e+308, 0.0, 1e+308]
+    """
+    if math.isfinite(v1 - v0):
+        return v0 + (v1 - v0) * s
+    return (1.0 - s) * v0 + s * v1
 
 
 @dataclass(frozen=True)

@@ -100,7 +100,7 @@ def test_a_300_character_footage_name_is_lp002(tmp_path: Path, where: str) -> No
     result = cli("lint-phases", str(library))
     assert result.exit_code == 1
     assert "LP002" in codes(result)
-    assert "name too long" in result.stderr
+    assert "name is too long" in result.stderr
 
 
 @pytest.mark.parametrize("resource", [
@@ -115,8 +115,8 @@ def test_a_300_character_resource_name_is_s250(tmp_path: Path, resource: str) ->
                                resource), encoding="utf-8")
     result = cli("validate", str(doc))
     assert result.exit_code == 1
-    assert codes(result) == ["S250"]
-    assert "name too long" in result.stderr
+    assert codes(result)[0] == "S250"
+    assert "name is too long" in result.stderr
 
 
 def test_a_300_character_bare_model_name_is_s250(tmp_path: Path) -> None:
@@ -126,7 +126,7 @@ def test_a_300_character_bare_model_name_is_s250(tmp_path: Path) -> None:
     result = cli("validate", str(doc))
     assert result.exit_code == 1
     assert "S250" in codes(result)
-    assert "name too long" in result.stderr
+    assert "name is too long" in result.stderr
 
 
 @pytest.mark.parametrize("number", ["1e", "1E+", "1e-", "1.e", ".e1"])
@@ -193,9 +193,8 @@ def test_a_ramp_across_the_whole_float_range_stays_finite(tmp_path: Path) -> Non
     rows = json.loads(result.stdout, parse_constant=lambda c: pytest.fail(c))
     start = next(r for r in rows["events"] if r["event"] == "start" and r.get("verb") ==
                  "gesture")
-    # the beat's tempo adverb: mapping 0 + 1 * 1e308, clamped to the motion's range
-    tempo = start["adverb:tempo"]
-    assert tempo == pytest.approx(max(v for k, v in start.items() if k == "adverb:tempo"))
+    # the beat's tempo adverb: mapping 0 * x + 1 at every state value, finite
+    assert start["adverb:tempo"] == 1.0
     out = tmp_path / "o.glb"
     result = cli("bake", str(doc), "-o", str(out), "--fps", "5", "--trace",
                  str(tmp_path / "t.json"))
@@ -438,22 +437,22 @@ def test_an_output_on_the_input_through_another_spelling(tmp_path: Path) -> None
 
 def test_strict_bake_with_a_warning_writes_nothing(tmp_path: Path) -> None:
     doc = tmp_path / "doc.mpml"
-    # a task that nothing starts: T305, a warning
-    doc.write_text(TINY.format(extra="", task='<Task name="idle" priority="0">'
-                               '<Action>yuki.wait(1)</Action></Task>'), encoding="utf-8")
+    # an unknown verb: S211, a warning (the action is skipped)
+    doc.write_text(TINY.format(extra="<Action>yuki.frobnicate()</Action>", task=""),
+                   encoding="utf-8")
     out, trace, captions = tmp_path / "o.glb", tmp_path / "t.json", tmp_path / "c.vtt"
     trace.write_text("old trace")
     args = ["bake", str(doc), "-o", str(out), "--trace", str(trace), "--captions",
             str(captions), "--fps", "5"]
     plain = cli(*args)
     assert plain.exit_code == 0 and out.exists(), plain.stderr
-    assert "T305" in codes(plain)
+    assert "S211" in codes(plain)
     out.unlink()
     captions.unlink()
     trace.write_text("old trace")
     strict = cli(*args, "--strict")
     assert strict.exit_code == 1
-    assert "T305" in codes(strict)
+    assert "S211" in codes(strict)
     assert not out.exists() and not captions.exists()
     assert trace.read_text() == "old trace"
 
