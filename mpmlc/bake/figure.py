@@ -17,6 +17,7 @@ from mpmlc.motion import quat
 _SEGMENTS = 10  # around the bone
 _RINGS = 4  # per hemisphere, pole excluded
 _MIN_BONE = 1e-4  # metres: shorter bones get no capsule
+_MARKER = 0.1  # metres: the capsule shown for a skeleton without any longer bone
 
 
 def rest_world(skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray]:
@@ -123,6 +124,10 @@ def capsule_figure(skeleton: Skeleton) -> SkinnedMesh:
     length = np.linalg.norm(vec, axis=-1)
     ok = length > _MIN_BONE
     start, vec, owner, length = start[ok], vec[ok], owner[ok], length[ok]
+    if not ok.any():  # one joint, or bones all shorter than 0.1 mm: a marker at the root
+        root = int(np.flatnonzero(parents < 0)[0]) if (parents < 0).any() else 0
+        start, vec = pos[root][None], np.array([[0.0, _MARKER, 0.0]])
+        owner, length = np.array([root]), np.array([_MARKER])
     radius = np.clip(0.18 * length, 0.012, 0.05)
     q = _from_y(vec / length[:, None])
     dirs, top, tris, _ = _template()

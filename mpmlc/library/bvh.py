@@ -281,6 +281,25 @@ def _rotation_of(joint_values: np.ndarray, axes: str) -> np.ndarray:
     return q
 
 
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def scale_fits(bvh: BvhFile, scale: float, sink: Sink, span: Span, what: str) -> bool:
+    """Whether the file's lengths times `scale` are metres a glTF float32 accessor can
+    hold; LP041 otherwise. Checked before multiplying, which would overflow float64 too."""
+    offsets = [abs(v) for j in bvh.joints for v in (*j.offset, *(j.end_site or ()))]
+    columns = [c for c, ch in enumerate(ch for j in bvh.joints for ch in j.channels)
+               if ch[1:].lower() == "position"]
+    largest = max(offsets + ([float(np.abs(bvh.values[:, columns]).max())] if columns and
+                             bvh.values.size else []), default=0.0)
+    if largest == 0.0 or abs(scale) <= _FLOAT32_MAX / largest:
+        return True
+    sink.error("LP041", f"{what}: {bvh.path.name} has lengths up to {largest:g} file units; "
+               f"at scale {scale:g} they exceed float32's 3.4e38 m (glTF's accessors)", span,
+               hint="the scale turns file units into metres: 0.01 for centimetres")
+    return False
+
+
 def bvh_footage(bvh: BvhFile, scale: float, label: str | None = None) -> Footage:
     """The motion as a Footage: rotations of every joint with rotation channels, the
     translation of every joint with position channels (in metres, x `scale`). Joints that

@@ -167,7 +167,31 @@ def _open(path: Path) -> GltfFile:
             if c in parents or c == p:
                 raise GltfError(f"node {c} has two parents (the nodes are not a tree)")
             parents[c] = p
+    _refuse_cycles(parents)
     return GltfFile(path, doc, buffers, parents)
+
+
+def _refuse_cycles(parents: dict[int, int]) -> None:
+    """One parent per node is not yet a tree: nodes that are each other's child (a
+    cycle) would make every walk up to the root endless. Each node is walked once."""
+    done: set[int] = set()  # nodes whose ancestors end at a root
+    for start in parents:
+        walk: list[int] = []
+        seen: set[int] = set()
+        node: int | None = start
+        while node is not None and node not in done:
+            if node in seen:
+                raise GltfError(f"nodes {sorted(seen)[:8]} are each other's ancestors (a "
+                                "cycle: the nodes are not a tree)")
+            seen.add(node)
+            walk.append(node)
+            node = parents.get(node)
+        done.update(walk)
+
+
+# the elements of one accessor (checked before any allocation); the keys of
+# a footage are far fewer (an hour at 240 fps is 864,000)
+MAX_COUNT = 2**22
 
 
 def read_accessor(gf: GltfFile, index: Any, what: str) -> np.ndarray:
@@ -180,13 +204,19 @@ def read_accessor(gf: GltfFile, index: Any, what: str) -> np.ndarray:
     dtype = _COMPONENTS.get(acc.componentType)
     width = _WIDTH.get(acc.type)
     count = acc.count
-    if dtype is None or width is None or not isinstance(count, int) or count < 0:
+    # a bool is an int in Python: "count": true is not a count
+    if dtype is None or width is None or not isinstance(count, int) or \
+            isinstance(count, bool) or count < 0:
         raise GltfError(f"{what}: accessor {index} has a bad componentType, type or count")
+    if count > MAX_COUNT:  # checked before anything is allocated
+        raise GltfError(f"{what}: accessor {index} has count {count}, above the limit of "
+                        f"{MAX_COUNT} elements")
     itemsize = np.dtype(dtype).itemsize
     element = itemsize * width
-    out = np.zeros((count, width), dtype=np.float64)
-    if acc.bufferView is not None:
+    if acc.bufferView is not None:  # its range is checked before the values are read
         out = _view_values(gf, acc, index, dtype, width, count, element, what)
+    else:
+        out = np.zeros((count, width), dtype=np.float64)
     if acc.sparse is not None:
         out = out.copy()
         _apply_sparse(gf, acc, index, out, dtype, width, what)

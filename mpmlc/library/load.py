@@ -66,7 +66,7 @@ def _refused(what: str, value: str, library: Path, span: Span, sink: Sink) -> No
 
 def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
     """The declaration, skeleton and footage (None only when the declaration is bad)."""
-    from mpmlc.library.bvh import bvh_footage, read_bvh
+    from mpmlc.library.bvh import bvh_footage, read_bvh, scale_fits
     from mpmlc.library.gltf_footage import gltf_footage, open_gltf
     from mpmlc.library.skeleton import read_skeleton
 
@@ -104,7 +104,8 @@ def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
                 if key not in files:
                     files[key] = read_bvh(file, sink, sample.span, label)
                 bvh = files[key]
-                if bvh is not None:
+                if bvh is not None and scale_fits(bvh, sample.scale, sink,  # type: ignore[arg-type]
+                                                  sample.span, f"sample '{sample.name}'"):
                     footage = bvh_footage(bvh, sample.scale, label)  # type: ignore[arg-type]
             else:
                 if key not in files:

@@ -226,11 +226,13 @@ def _mesh(gf: GltfFile, skin_index: int, skin: object, remap: np.ndarray,
 def read_skeleton(path: Path, scale: float, sink: Sink, span: Span,
                   cache: dict[Path, object] | None = None) -> Skeleton | None:
     """A skeleton file (.bvh, .gltf, .glb); None with LP002/LP003 when it cannot be used."""
-    from mpmlc.library.bvh import read_bvh
+    from mpmlc.library.bvh import read_bvh, scale_fits
     from mpmlc.library.gltf_footage import open_gltf
 
     if path.suffix.lower() == ".bvh":
         bvh = read_bvh(path, sink, span)
-        return skeleton_from_bvh(bvh, scale, sink, span) if bvh is not None else None
+        if bvh is None or not scale_fits(bvh, scale, sink, span, "the skeleton"):
+            return None
+        return skeleton_from_bvh(bvh, scale, sink, span)
     gf = open_gltf(path, sink, span)
     return skeleton_from_gltf(gf, sink, span) if gf is not None else None
