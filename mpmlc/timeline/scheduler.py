@@ -73,6 +73,11 @@ from mpmlc.timeline.types import Caption, TraceEvent
 
 STORM_LIMIT = 1000
 EVENT_BUDGET = 2_000_000
+# Work is bounded per simulated second too, so a hostile document fails in seconds of
+# wall time whatever --max-duration allows: a presentation does about 6 events and far
+# less than one perception firing per simulated second (samples, tests/bench).
+EVENTS_PER_SECOND, EVENT_ALLOWANCE = 200, 50_000
+FIRINGS_PER_SECOND = 2  # all perceptions together, after STORM_LIMIT firings
 REALIGN_STEPS = 60  # bounded root finding for an aligned begin time
 KNOWN_VERBS = ("gesture", "speak", "write", "setStateParameter", "wait", "signal")
 
@@ -244,6 +249,7 @@ class Scheduler:
         self.active: list[TaskRun] = []
         self.dirty = False
         self.fired: dict[str, int] = {}
+        self.firings = 0  # of all perceptions together
         self.voice_free: dict[str, float] = {}
         self.stores = {e.name: StateStore(e) for e in document.entities}
         self.bodies: dict[str, Body] = {}
@@ -300,6 +306,13 @@ class Scheduler:
                                 "perceptions that keep restarting tasks")
                 self.failed = True
                 break
+            if EVENT_BUDGET - budget > EVENT_ALLOWANCE + EVENTS_PER_SECOND * t:
+                self.sink.error("T300", f"the timeline does more than {EVENTS_PER_SECOND} "
+                                f"events per simulated second ({EVENT_BUDGET - budget} by "
+                                f"{t:.3f} s); it does not come to an end",
+                                hint="check for perceptions that keep restarting tasks")
+                self.failed = True
+                break
             self.now = t
             last = max(last, t)
             if body is not None and tb <= tq:
@@ -352,6 +365,14 @@ class Scheduler:
     def fire(self, name: str, t: float, source: str, entity: str = "") -> None:
         count = self.fired.get(name, 0) + 1
         self.fired[name] = count
+        self.firings += 1
+        if self.firings > STORM_LIMIT + FIRINGS_PER_SECOND * t:
+            self.sink.error("T301", f"perceptions fired {self.firings} times by {t:.3f} s, "
+                            f"more than {STORM_LIMIT} and {FIRINGS_PER_SECOND} a simulated "
+                            "second: a perception storm",
+                            hint="tasks that signal each other without end")
+            self.failed = True
+            return
         if count > STORM_LIMIT:
             self.sink.error("T301", f"perception '{name}' fired more than {STORM_LIMIT} "
                             f"times (at {t:.3f} s): a perception storm",

@@ -345,31 +345,33 @@ def run_process(args: list[str], timeout: float) -> tuple[int, str, float, float
     return process.returncode, stderr.decode(), seconds, peak
 
 
-def signalling_storm(tasks: int, per_task: int) -> str:
-    """`tasks` tasks, each waking all the others again and again (no wait in between)."""
+def signalling_storm(tasks: int, per_task: int, wait: float = 0.001) -> str:
+    """`tasks` tasks, each waking `per_task` others and then waiting `wait` seconds."""
     perceptions = "".join(f'<Perception name="p{i}"/>' for i in range(tasks))
     bodies = []
     for i in range(tasks):
         calls = "".join(f'<Action>yuki.signal("p{(i + k) % tasks}")</Action>'
                         for k in range(1, per_task + 1))
         bodies.append(f'<Task name="t{i}" priority="{i}" startOn="p{i}">{calls}'
-                      '<Action>yuki.wait(0.001)</Action></Task>')
+                      f'<Action>yuki.wait({wait})</Action></Task>')
     return ('<?xml version="1.0" encoding="UTF-8"?>\n<MPML3D version="1.0"><Head>'
             '<Scene name="S"><Entity type="human" name="yuki" resourcePath="girl"/></Scene>'
             '</Head><Body startImmediately="t0">' + "".join(bodies) + perceptions +
             "</Body></MPML3D>\n")
 
 
-@pytest.mark.parametrize("tasks, per_task, limit", [(30, 3, "3600"), (60, 8, "86400")])
+@pytest.mark.parametrize("tasks, per_task, wait, limit", [(30, 3, 1, "3600"),
+                                                         (60, 2, 20, "86400"),
+                                                         (60, 8, 0.001, "86400")])
 def test_a_signalling_storm_fails_fast(tmp_path: Path, tasks: int, per_task: int,
-                                       limit: str) -> None:
+                                       wait: float, limit: str) -> None:
     doc = tmp_path / "storm.mpml"
-    doc.write_text(signalling_storm(tasks, per_task), encoding="utf-8")
+    doc.write_text(signalling_storm(tasks, per_task, wait), encoding="utf-8")
     code, stderr, seconds, peak = run_process(["simulate", str(doc), "--max-duration", limit],
                                               timeout=60)
     assert code == 1, stderr[-2000:]
     assert "T30" in stderr and "Traceback" not in stderr
-    assert seconds < 10, seconds  # a loaded 2-core machine; it was 13 and 32 s
+    assert seconds < 10, seconds  # on a loaded 2-core machine; it took up to 40 s
     assert peak < 400, peak
 
 
