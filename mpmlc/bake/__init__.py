@@ -23,9 +23,29 @@ if TYPE_CHECKING:
     from mpmlc.timeline.types import Timeline
 
 MAX_FPS = 240.0
-# A joint-frame costs about 110 bytes at the bake's peak (tests/bench: 423 MB for 3.7e6):
-# beyond this a bake (a long timeline at a high --fps) would need more than ~5.5 GB.
-MAX_JOINT_FRAMES = 50_000_000
+# The bake's limit, in memory and output size, estimated before it starts. Entities are
+# evaluated one at a time (evaluate.iter_timeline), so the float64 poses of one entity
+# are alive at once: about 120 bytes a joint-frame at its peak (measured: one 52-joint
+# agent for an hour at 30 fps, 5.6e6 joint-frames, 690 MB). The output is at most 16
+# bytes a joint-frame of all entities (float32 xyzw; fewer when joints keep still), held
+# up to three times (channels, buffer, file bytes) before it is written.
+PEAK_BYTES_PER_JOINT_FRAME = 120
+OUTPUT_BYTES_PER_JOINT_FRAME = 16
+BASE_BYTES = 150 * 2**20  # Python, numpy, the model and the timeline
+MAX_BAKE_BYTES = 3 * 2**30  # two 52-joint agents for an hour bake at 30 or 60 fps
+MAX_OUTPUT_BYTES = 2**30  # a GLB beyond 1 GB opens in no viewer anyway
+
+
+def bake_size(frames: int, joints: list[int]) -> tuple[int, int]:
+    """(estimated peak memory, largest output) in bytes for `frames` of these entities.
+
+    >>> peak, out = bake_size(108_002, [52, 52])  # two agents, an hour at 30 fps
+    >>> round(peak / 2**30, 2), round(out / 2**20)
+    (1.28, 171)
+    """
+    output = frames * sum(joints) * OUTPUT_BYTES_PER_JOINT_FRAME
+    peak = BASE_BYTES + frames * max(joints, default=0) * PEAK_BYTES_PER_JOINT_FRAME
+    return peak + 3 * output, output
 
 
 def _check_options(options: "BakeOptions", sink: Sink) -> bool:
@@ -66,7 +86,7 @@ def render_outputs(timeline: "Timeline", options: "BakeOptions",
     in ``secrets`` (password-like properties) are masked in all of them."""
     from mpmlc import __version__
     from mpmlc.bake.captions import webvtt
-    from mpmlc.bake.evaluate import evaluate_timeline
+    from mpmlc.bake.evaluate import iter_timeline
     from mpmlc.bake.gltf_pack import pack, to_glb, to_gltf
     from mpmlc.bake.gltf_writer import build_scene
     from mpmlc.bake.trace import trace_bytes
@@ -75,7 +95,7 @@ def render_outputs(timeline: "Timeline", options: "BakeOptions",
         if progress is not None:
             progress(min(max(fraction, 0.0), 1.0))
 
-    baked = evaluate_timeline(timeline, options.fps, options.secondary,
+    baked = iter_timeline(timeline, options.fps, options.secondary,
                               lambda f: step(0.75 * f))
     scene = build_scene(timeline, baked, options.fps, options.tolerance, __version__)
     step(0.85)
@@ -107,12 +127,15 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
         sink.error("G502", "nothing to bake: no human entity with a skeleton to animate",
                    hint="give an entity type=\"human\" and a model or motions resource")
         return False
-    joints = sum(len(track.library.skeleton.names) for track in timeline.tracks)
-    joint_frames = (math.floor(timeline.duration * options.fps) + 2) * joints
-    if joint_frames > MAX_JOINT_FRAMES:
-        sink.error("G504", f"the bake would hold {joint_frames:.3g} joint-frames "
-                   f"({timeline.duration:.0f} s at {options.fps:g} fps, {joints} joints), "
-                   f"above the limit of {MAX_JOINT_FRAMES:.0e}",
+    joints = [len(track.library.skeleton.names) for track in timeline.tracks]
+    frames = math.floor(timeline.duration * options.fps) + 2
+    peak, output = bake_size(frames, joints)
+    if peak > MAX_BAKE_BYTES or output > MAX_OUTPUT_BYTES:
+        sink.error("G504", f"the bake would need about {peak / 2**30:.1f} GB of memory and "
+                   f"write up to {output / 2**20:,.0f} MB ({timeline.duration:.0f} s at "
+                   f"{options.fps:g} fps, {len(joints)} entities, {sum(joints)} joints), "
+                   f"above the limits of {MAX_BAKE_BYTES / 2**30:g} GB and "
+                   f"{MAX_OUTPUT_BYTES / 2**20:,.0f} MB",
                    hint="lower --fps, or bake a shorter presentation")
         return False
     files = render_outputs(timeline, options, progress, frozenset(sink.redact))

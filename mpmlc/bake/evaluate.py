@@ -12,7 +12,7 @@ Evaluation depends only on the times asked for, never on the frame rate, so
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -151,15 +151,22 @@ def evaluate_track(track: EntityTrack, times: np.ndarray, duration: float,
     return rotations, root
 
 
+def iter_timeline(timeline: Timeline, fps: float, secondary: bool = True,
+                  progress: Callable[[float], None] | None = None) -> Iterator[BakedTrack]:
+    """Every animated entity at the frame times of ``timeline``, in track order, one at
+    a time: the generator keeps no reference to a track once it is handed out, so a
+    consumer that drops it holds one entity's float64 poses at a time (a long bake of
+    several agents stays within one agent's memory)."""
+    times = frame_times(timeline.duration, fps)
+    count = max(len(timeline.tracks), 1)
+    for i, track in enumerate(timeline.tracks):
+        yield BakedTrack(track, times, *evaluate_track(track, times, timeline.duration,
+                                                       secondary))
+        if progress is not None:
+            progress((i + 1) / count)
+
+
 def evaluate_timeline(timeline: Timeline, fps: float, secondary: bool = True,
                       progress: Callable[[float], None] | None = None) -> list[BakedTrack]:
     """Every animated entity at the frame times of ``timeline``, in track order."""
-    times = frame_times(timeline.duration, fps)
-    baked = []
-    count = max(len(timeline.tracks), 1)
-    for i, track in enumerate(timeline.tracks):
-        rotations, root = evaluate_track(track, times, timeline.duration, secondary)
-        baked.append(BakedTrack(track, times, rotations, root))
-        if progress is not None:
-            progress((i + 1) / count)
-    return baked
+    return list(iter_timeline(timeline, fps, secondary, progress))

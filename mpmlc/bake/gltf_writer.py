@@ -19,7 +19,7 @@ Layout of a bake (one scene):
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -237,14 +237,18 @@ def timeline_extras(timeline: Timeline, fps: float, version: str) -> dict[str, A
                       "captions": captions_json(timeline)}}
 
 
-def build_scene(timeline: Timeline, baked: Sequence[BakedTrack], fps: float, tolerance: float,
+def build_scene(timeline: Timeline, baked: Iterable[BakedTrack], fps: float, tolerance: float,
                 version: str) -> Scene:
-    """Every entity's nodes, meshes and skins, and the one animation."""
+    """Every entity's nodes, meshes and skins, and the one animation. `baked` may be a
+    generator (evaluate.iter_timeline): each track is dropped once its float32 channels
+    are built, before the next one is evaluated."""
     roots: list[Node] = []
     bodies: list[Node] = []
     channels: list[Channel] = []
-    times = _Times(baked[0].times) if baked else None
-    for entry in baked:
+    times: _Times | None = None
+    tracks = iter(baked)
+    while (entry := next(tracks, None)) is not None:
+        times = times or _Times(entry.times)
         entity = entry.track.entity
         joints = build_joints(entry.skeleton)
         translation, rotation = placement(entity)
@@ -254,8 +258,8 @@ def build_scene(timeline: Timeline, baked: Sequence[BakedTrack], fps: float, tol
         mesh = body_mesh(entry)
         bodies.append(Node(name=f"{entity.name}_body", mesh=build_mesh(f"{entity.name}_body", mesh),
                            skin=build_skin(entity.name, entry.skeleton, joints, mesh)))
-        assert times is not None
         channels.extend(build_channels(entry, joints, times, tolerance))
+        del entry  # its float64 poses go before the next track is evaluated
     for entity in timeline.static_entities:
         translation, rotation = placement(entity)
         roots.append(Node(name=entity.name, translation=translation, rotation=rotation,

@@ -326,23 +326,28 @@ def test_gltf_nodes_that_are_each_others_child_are_lp002(tmp_path: Path) -> None
 
 def run_process(args: list[str], timeout: float) -> tuple[int, str, float, float]:
     """(exit code, stderr, seconds, peak resident MB) of `python -m mpmlc ARGS`."""
+    import threading
+
     started = time.monotonic()
     process = subprocess.Popen([sys.executable, "-m", "mpmlc", *args, "--no-color"],
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                env={**os.environ, "COLUMNS": "200"})
     assert process.stderr is not None
+    timer = threading.Timer(timeout, process.kill)
+    timer.start()
     try:
-        _, stderr = process.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.communicate()
-        pytest.fail(f"{args[0]} still running after {timeout} s")
+        with process.stderr:
+            stderr = process.stderr.read().decode()
+        # wait4 gives this child's own peak resident set (kB on Linux), not the largest
+        # of every child the test run has had
+        _, status, usage = os.wait4(process.pid, 0)
+    finally:
+        timer.cancel()
+    process.returncode = os.waitstatus_to_exitcode(status)
     seconds = time.monotonic() - started
-    # the child's own peak resident set (ru_maxrss is in kB on Linux)
-    import resource
-
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    return process.returncode, stderr.decode(), seconds, peak
+    if process.returncode == -9 and seconds >= timeout:
+        pytest.fail(f"{args[0]} still running after {timeout} s")
+    return process.returncode, stderr, seconds, usage.ru_maxrss / 1024
 
 
 def signalling_storm(tasks: int, per_task: int, wait: float = 0.001) -> str:
