@@ -39,6 +39,10 @@ def _read(path: Path, sink: Sink) -> tuple[bytes, str] | None:
     data = read_bytes(path, sink, "X103")
     if data is None:
         return None
+    from mpmlc.front.build import textual_secrets
+
+    # before the decoding and the parse, either of which may fail and show a source line
+    sink.redact.update(textual_secrets(data.decode("utf-8", errors="replace")))
     text = check_encoding(data, str(path), sink, "X103")
     if text is None:
         return None
@@ -174,9 +178,6 @@ def load_document(path: Path, sink: Sink, resource_dirs: tuple[Path, ...] = (),
     read = _read(path, sink)
     if read is None:
         return None
-    from mpmlc.front.build import textual_secrets
-
-    sink.redact.update(textual_secrets(read[1]))  # before the parse: it may fail
     # the build makes many small objects and no cycles: the cyclic collector would only
     # rescan them (a third of the time on a 6 MB document)
     collecting = gc.isenabled()

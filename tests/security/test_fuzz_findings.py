@@ -595,6 +595,17 @@ def test_a_password_is_masked_in_a_document_that_does_not_parse(tmp_path: Path,
     assert "*******" in cli("validate", str(doc)).stderr
 
 
+def test_a_password_is_masked_in_a_document_that_is_not_utf8(tmp_path: Path) -> None:
+    """Found by the campaign (mutant 129 of seed 18): X102 showed the line in clear."""
+    lines = [line.encode() for line in BROKEN]
+    lines[5] = b'<Property name="agent_pwd">hunter2</Property><x>\xff</x>'
+    doc = tmp_path / "doc.mpml"
+    doc.write_bytes(b"\n".join(lines))
+    result = cli("validate", str(doc))
+    assert result.exit_code == 1 and codes(result) == ["X102"]
+    assert "hunter2" not in result.stderr and "*******" in result.stderr
+
+
 def test_a_password_attribute_spelling_is_masked_before_the_parse(tmp_path: Path) -> None:
     lines = list(BROKEN)
     lines[5] = "<Property name='Secret_Token' >s3cr3t&amp;x</Property><x"
