@@ -97,7 +97,7 @@ _TABLE: tuple[tuple[str, str, str, str], ...] = (
     ("G501", "bad-output-name", "error", "an output path that is not .glb or .gltf"),
     ("G502", "nothing-to-bake", "error", "no human entity with a skeleton to animate"),
     ("G503", "bad-option", "error", "an option value that is out of range (fps, tolerance)"),
-    ("G504", "bake-too-large", "error", "a bake of more joint-frames than memory allows (a long timeline at a high --fps)"),
+    ("G504", "bake-too-large", "error", "a bake that would need more memory or write a larger file than allowed (a long timeline at a high --fps)"),
 )
 
 CODES: dict[str, Code] = {row[0]: Code(*row) for row in _TABLE}

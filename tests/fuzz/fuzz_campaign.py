@@ -46,8 +46,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from fuzz_mutators import MUTATORS  # noqa: E402
+from fuzz_mutators import MUTATORS  # beside this file (its folder is on sys.path)
+from lxml import etree
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = sorted((ROOT / "samples" / "presentations").glob("*.mpml"))
@@ -169,7 +169,7 @@ def make_mutant(seed: int, index: int) -> Mutant:
         source = rng.choice(seeds["documents"][:1] * 3 + seeds["documents"][1:])
         try:
             data = MUTATORS[kind](source, rng)
-        except Exception:  # a seed the XML-aware kinds cannot parse: bytes instead
+        except (etree.XMLSyntaxError, ValueError):  # a seed they cannot parse: bytes
             kind, data = "byte", MUTATORS["byte"](source, rng)
         files = {"doc.mpml": data}
         command = rng.choice(["validate", "validate", "simulate", "bake", "bake"])
@@ -180,7 +180,7 @@ def make_mutant(seed: int, index: int) -> Mutant:
         kind = rng.choice(LIBRARY_FILES[name][which])
         try:
             files[f"lib/{which}"] = MUTATORS[kind](files[f"lib/{which}"], rng)
-        except Exception:
+        except (etree.XMLSyntaxError, ValueError):
             kind = "byte"
             files[f"lib/{which}"] = MUTATORS["byte"](files[f"lib/{which}"], rng)
         files["doc.mpml"] = LIBRARY_DOC
@@ -393,18 +393,17 @@ def _sarif_span(result: dict[str, Any]) -> dict[str, Any] | None:
 
 
 def _warm_up() -> None:
-    """Import and prime what every child needs (schemas, the bundled girl), once."""
-    import mpmlc.bake  # noqa: F401
-    import mpmlc.bake.evaluate  # noqa: F401
-    import mpmlc.bake.gltf_pack  # noqa: F401
-    import mpmlc.bake.gltf_writer  # noqa: F401
-    import mpmlc.library.lint  # noqa: F401
-    import mpmlc.timeline  # noqa: F401
+    """Import and prime what every child needs (the stages, the schemas), once."""
+    import importlib
+
+    for name in ("mpmlc.cli", "mpmlc.bake", "mpmlc.bake.evaluate", "mpmlc.bake.gltf_pack",
+                 "mpmlc.bake.gltf_writer", "mpmlc.library.lint", "mpmlc.timeline",
+                 "mpmlc.front.schema"):
+        importlib.import_module(name)
     from mpmlc.library.reader import _fast_schema, _schema
 
     _fast_schema()
     _schema()
-    from mpmlc.front.schema import check_schema  # noqa: F401
 
 
 def run(seed: int, mutants: int, jobs: int = 1, start: int = 0, keep: Path | None = None,
@@ -483,7 +482,7 @@ def _khronos(glbs: list[Path]) -> list[Finding]:
     found = []
     for glb in glbs:
         proc = subprocess.run([node, str(e2e / "validate.mjs"), str(glb)], capture_output=True,
-                              text=True, timeout=120, cwd=e2e)
+                              text=True, timeout=120, cwd=e2e, check=False)
         issues = json.loads(proc.stdout)["issues"] if proc.returncode == 0 else None
         if issues is None or issues["numErrors"]:
             index = int(glb.stem[1:])
@@ -500,9 +499,9 @@ def _keep(mutant: Mutant, folder: Path, keep: Path) -> None:
 
 
 def summary(report: Report) -> str:
-    lines = [f"{report.mutants} mutants in {report.seconds:.1f} s "
-             f"({report.mutants / max(report.seconds, 1e-9):.1f} a second); "
-             f"{len(report.findings)} findings",
+    lines = [(f"{report.mutants} mutants in {report.seconds:.1f} s "
+              f"({report.mutants / max(report.seconds, 1e-9):.1f} a second); "
+              f"{len(report.findings)} findings"),
              "per command: " + ", ".join(f"{k} {v}" for k, v in sorted(report.commands.items())),
              "per kind: " + ", ".join(f"{k} {v}" for k, v in sorted(report.kinds.items())),
              "exit codes: " + ", ".join(f"{k}: {v}" for k, v in sorted(report.exits.items())),

@@ -7,14 +7,11 @@ from __future__ import annotations
 
 import os
 import random
-import sys
 from pathlib import Path
 
+import fuzz_campaign  # beside this file (pytest puts its folder on sys.path)
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import fuzz_campaign  # noqa: E402
-from fuzz_mutators import MUTATORS  # noqa: E402
+from fuzz_mutators import MUTATORS
 
 SHORT = int(os.environ.get("MPMLC_FUZZ_MUTANTS", "240"))
 

@@ -395,7 +395,7 @@ def test_a_long_multi_agent_bake_stays_under_1_gb(tmp_path: Path) -> None:
     doc = tmp_path / "long.mpml"
     doc.write_text(long_bake_document(4, 3590), encoding="utf-8")
     out = tmp_path / "o.glb"
-    code, stderr, seconds, peak = run_process(["bake", str(doc), "-o", str(out)],
+    code, stderr, _seconds, peak = run_process(["bake", str(doc), "-o", str(out)],
                                               timeout=300)
     assert peak < 1024, peak
     if code == 0:
@@ -408,7 +408,7 @@ def test_a_long_bake_at_240_fps_is_refused_before_it_starts(tmp_path: Path) -> N
     doc = tmp_path / "long.mpml"
     doc.write_text(long_bake_document(4, 3590), encoding="utf-8")
     out = tmp_path / "o.glb"
-    code, stderr, seconds, peak = run_process(["bake", str(doc), "-o", str(out),
+    code, stderr, _seconds, peak = run_process(["bake", str(doc), "-o", str(out),
                                                "--fps", "240"], timeout=120)
     assert code == 1 and "G504" in stderr, stderr[-2000:]
     assert "GB" in stderr or "MB" in stderr  # the limit is said in memory and size
