@@ -24,8 +24,8 @@ class Resolution:
 
     path: Path | None
     escaped: bool = False  # the name pointed outside every root
-    too_long: bool = False  # a file name longer than the system allows (ENAMETOOLONG)
     tried: tuple[str, ...] = ()  # where it was looked for (for the hint)
+    too_long: bool = False  # a file name longer than the system allows (ENAMETOOLONG)
 
 
 def _inside(path: Path, root: Path) -> bool:

@@ -119,6 +119,16 @@ def test_a_300_character_resource_name_is_s250(tmp_path: Path, resource: str) ->
     assert "name is too long" in result.stderr
 
 
+def test_a_short_unknown_name_still_says_where_it_was_looked_for(tmp_path: Path) -> None:
+    doc = tmp_path / "doc.mpml"
+    doc.write_text(DOC.replace('name="yuki">', 'name="yuki" resourcePath="boy">'),
+                   encoding="utf-8")
+    result = cli("validate", str(doc))
+    assert "S250" in codes(result)
+    assert "the model 'boy' is not found" in result.stderr
+    assert "too long" not in result.stderr and "hint: looked for" in result.stderr
+
+
 def test_a_300_character_bare_model_name_is_s250(tmp_path: Path) -> None:
     doc = tmp_path / "doc.mpml"
     doc.write_text(DOC.replace('name="yuki">', f'name="yuki" resourcePath="{LONG}">'),
