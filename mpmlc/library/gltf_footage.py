@@ -123,6 +123,26 @@ def open_gltf(path: Path, sink: Sink, span: Span, label: str | None = None) -> G
     return None
 
 
+_OBJECT_LISTS = ("accessors", "animations", "bufferViews", "buffers", "images", "materials",
+                 "meshes", "nodes", "samplers", "scenes", "skins", "textures", "cameras")
+
+
+def _check_shape(raw: dict[str, Any]) -> None:
+    """The lists the reader walks hold objects: a `null` among the nodes or buffers (which
+    pygltflib passes on as None) is a broken file, not an attribute error later."""
+    for key in _OBJECT_LISTS:
+        items = raw.get(key, [])
+        if not isinstance(items, list) or not all(isinstance(i, dict) for i in items):
+            raise GltfError(f"'{key}' is not a list of objects")
+    for i, animation in enumerate(raw.get("animations", [])):
+        for key in ("channels", "samplers"):
+            items = animation.get(key, [])
+            if not isinstance(items, list) or not all(isinstance(c, dict) for c in items):
+                raise GltfError(f"animation {i}: '{key}' is not a list of objects")
+        if not all(isinstance(c.get("target", {}), dict) for c in animation.get("channels", [])):
+            raise GltfError(f"animation {i}: a channel's 'target' is not an object")
+
+
 def _open(path: Path) -> GltfFile:
     import pygltflib
 
@@ -140,6 +160,7 @@ def _open(path: Path) -> GltfFile:
         raise GltfError("not a glTF: the JSON has no 'asset' object")
     if not str(raw["asset"].get("version", "")).startswith("2."):
         raise GltfError(f"glTF version {raw['asset'].get('version')!r}; only 2.x is read")
+    _check_shape(raw)
     from mpmlc.library.gltf_json import fast_from_json
 
     doc = fast_from_json(raw)

@@ -316,6 +316,25 @@ def test_a_gltf_accessor_count_that_is_huge_or_not_an_integer_is_lp002(
     assert "count" in result.stderr
 
 
+@pytest.mark.parametrize("where", ["buffers", "nodes", "accessors", "channels", "target"])
+def test_a_gltf_list_holding_null_is_lp002(tmp_path: Path, where: str) -> None:
+    """Found by the campaign (mutants 1970 and 5429 of seed 18): exit 3 before."""
+    library = gltf_library(tmp_path)
+
+    def change(doc: dict) -> None:
+        if where == "channels":
+            doc["animations"][0]["channels"][0] = None
+        elif where == "target":
+            doc["animations"][0]["channels"][0]["target"] = [1]
+        else:
+            doc[where][0] = None
+    edit_glb(tmp_path / "footage" / "wave.glb", change)
+    result = cli("lint-phases", str(library))
+    assert result.exit_code == 1, result.stderr
+    assert "LP002" in codes(result)
+    assert "not a list of objects" in result.stderr or "not an object" in result.stderr
+
+
 def test_gltf_nodes_that_are_each_others_child_are_lp002(tmp_path: Path) -> None:
     library = gltf_library(tmp_path)
     path = tmp_path / "footage" / "skel.glb"
