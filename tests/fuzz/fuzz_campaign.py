@@ -106,6 +106,12 @@ LIBRARY_FILES = {"clean.xml": {"library.xml": ["library", "byte", "xml"],
                                     "footage/skel.glb": ["gltf", "byte"]}}
 
 
+# a mutator that trips over its own seed (XML it cannot parse, JSON of the wrong shape)
+# falls back to byte mutation, deterministically
+_MUTATOR_ERRORS = (etree.XMLSyntaxError, ValueError, TypeError, AttributeError, KeyError,
+                   IndexError)
+
+
 @dataclass(frozen=True)
 class Mutant:
     index: int
@@ -169,7 +175,7 @@ def make_mutant(seed: int, index: int) -> Mutant:
         source = rng.choice(seeds["documents"][:1] * 3 + seeds["documents"][1:])
         try:
             data = MUTATORS[kind](source, rng)
-        except (etree.XMLSyntaxError, ValueError):  # a seed they cannot parse: bytes
+        except _MUTATOR_ERRORS:
             kind, data = "byte", MUTATORS["byte"](source, rng)
         files = {"doc.mpml": data}
         command = rng.choice(["validate", "validate", "simulate", "bake", "bake"])
@@ -180,7 +186,7 @@ def make_mutant(seed: int, index: int) -> Mutant:
         kind = rng.choice(LIBRARY_FILES[name][which])
         try:
             files[f"lib/{which}"] = MUTATORS[kind](files[f"lib/{which}"], rng)
-        except (etree.XMLSyntaxError, ValueError):
+        except _MUTATOR_ERRORS:
             kind = "byte"
             files[f"lib/{which}"] = MUTATORS["byte"](files[f"lib/{which}"], rng)
         files["doc.mpml"] = LIBRARY_DOC

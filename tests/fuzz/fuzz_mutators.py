@@ -325,13 +325,19 @@ def gltf_mutation(seed: bytes, rng: random.Random) -> bytes:
     doc, binary = _glb_parts(seed)
     for _ in range(rng.randint(1, 3)):
         op = rng.choice(["value", "value", "value", "cycle", "count", "binary", "drop"])
-        if op == "cycle" and len(doc.get("nodes", [])) > 1:
-            nodes = doc["nodes"]
+        nodes = doc.get("nodes") if isinstance(doc, dict) else None
+        accessors = doc.get("accessors") if isinstance(doc, dict) else None
+        if op == "cycle" and isinstance(nodes, list) and len(nodes) > 1:
             a, b = rng.sample(range(len(nodes)), 2)
-            nodes[a].setdefault("children", []).append(b)
-            nodes[b].setdefault("children", []).append(a)
-        elif op == "count" and doc.get("accessors"):
-            rng.choice(doc["accessors"])["count"] = rng.choice([2**31, 2**64, True, -1, 10**9])
+            for parent, child in ((a, b), (b, a)):
+                if isinstance(nodes[parent], dict):
+                    children = nodes[parent].setdefault("children", [])
+                    if isinstance(children, list):
+                        children.append(child)
+        elif op == "count" and isinstance(accessors, list) and accessors:
+            target = rng.choice(accessors)
+            if isinstance(target, dict):
+                target["count"] = rng.choice([2**31, 2**64, True, -1, 10**9])
         elif op == "binary" and binary:
             data = bytearray(binary)
             for _ in range(rng.randint(1, 16)):
