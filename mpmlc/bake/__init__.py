@@ -16,10 +16,10 @@ from collections.abc import Collection
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Sink, Span, codes
 
 if TYPE_CHECKING:
-    from mpmlc.pipeline import BakeOptions, Progress
+    from mpmlc.bake.options import BakeOptions, Progress
     from mpmlc.timeline.types import Timeline
 
 MAX_FPS = 240.0
@@ -48,16 +48,18 @@ def bake_size(frames: int, joints: list[int]) -> tuple[int, int]:
     return peak + 3 * output, output
 
 
-def _check_options(options: "BakeOptions", sink: Sink) -> bool:
+def _check_options(options: BakeOptions, sink: Sink) -> bool:
     span = Span(str(options.output))
     if options.output.suffix.lower() not in (".glb", ".gltf"):
-        sink.error("G501", f"'{options.output}' must end in .glb or .gltf", span)
+        sink.error(codes.BAD_OUTPUT_NAME, f"'{options.output}' must end in .glb or .gltf", span)
         return False
     if not (math.isfinite(options.fps) and 0.0 < options.fps <= MAX_FPS):
-        sink.error("G503", f"--fps must be above 0 and at most {MAX_FPS:g}, not {options.fps}")
+        sink.error(codes.BAD_OPTION,
+                   f"--fps must be above 0 and at most {MAX_FPS:g}, not {options.fps}")
         return False
     if not (math.isfinite(options.tolerance) and 0.0 <= options.tolerance <= 0.5):
-        sink.error("G503", f"--tolerance must be between 0 and 0.5 rad, not {options.tolerance}")
+        sink.error(codes.BAD_OPTION,
+                   f"--tolerance must be between 0 and 0.5 rad, not {options.tolerance}")
         return False
     return True
 
@@ -79,8 +81,8 @@ def _mask_gltf(gltf: Any, secrets: Collection[str]) -> None:
         gltf.extras = mask_all(gltf.extras, secrets)
 
 
-def render_outputs(timeline: "Timeline", options: "BakeOptions",
-                   progress: "Progress | None" = None,
+def render_outputs(timeline: Timeline, options: BakeOptions,
+                   progress: Progress | None = None,
                    secrets: Collection[str] = ()) -> list[tuple[Path, bytes]]:
     """Every output file's bytes, in memory: [(path, data), ...], glTF first; the values
     in ``secrets`` (password-like properties) are masked in all of them."""
@@ -112,33 +114,34 @@ def render_outputs(timeline: "Timeline", options: "BakeOptions",
     return files
 
 
-def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
-                  progress: "Progress | None" = None) -> bool:
+def bake_timeline(timeline: Timeline, options: BakeOptions, sink: Sink,
+                  progress: Progress | None = None) -> bool:
     """Write the glTF (and the trace and captions when asked) atomically.
 
     Returns True when every output was written; otherwise diagnostics are in ``sink``
     and no output file was created or changed.
     """
-    from mpmlc.bake.atomic import write_all
+    from mpmlc.atomic import write_all
 
     if not _check_options(options, sink):
         return False
     if not timeline.tracks:
-        sink.error("G502", "nothing to bake: no human entity with a skeleton to animate",
+        sink.error(codes.NOTHING_TO_BAKE,
+                   "nothing to bake: no human entity with a skeleton to animate",
                    hint="give an entity type=\"human\" and a model or motions resource")
         return False
     joints = [len(track.library.skeleton.names) for track in timeline.tracks]
     frames = math.floor(timeline.duration * options.fps) + 2
     peak, output = bake_size(frames, joints)
     if peak > MAX_BAKE_BYTES or output > MAX_OUTPUT_BYTES:
-        sink.error("G504", f"the bake would need about {peak / 2**30:.1f} GB of memory and "
-                   f"write up to {output / 2**20:,.0f} MB ({timeline.duration:.0f} s at "
+        sink.error(codes.BAKE_TOO_LARGE, f"the bake would need about {peak / 2**30:.1f} GB of "
+                   f"memory and write up to {output / 2**20:,.0f} MB ({timeline.duration:.0f} s at "
                    f"{options.fps:g} fps, {len(joints)} entities, {sum(joints)} joints), "
                    f"above the limits of {MAX_BAKE_BYTES / 2**30:g} GB and "
                    f"{MAX_OUTPUT_BYTES / 2**20:,.0f} MB",
                    hint="lower --fps, or bake a shorter presentation")
         return False
-    files = render_outputs(timeline, options, progress, frozenset(sink.redact))
+    files = render_outputs(timeline, options, progress, timeline.secrets)
     if options.strict and sink.warnings:  # warnings fail a --strict bake: write nothing
         return False
     try:
@@ -146,7 +149,8 @@ def bake_timeline(timeline: "Timeline", options: "BakeOptions", sink: Sink,
     except OSError as exc:
         reason = exc.strerror or exc.__class__.__name__
         target = Path(exc.filename) if exc.filename else options.output
-        sink.error("G500", f"cannot write '{target}': {reason}", Span(str(options.output)))
+        sink.error(codes.OUTPUT_UNWRITABLE,
+                   f"cannot write '{target}': {reason}", Span(str(options.output)))
         return False
     if progress is not None:
         progress(1.0)

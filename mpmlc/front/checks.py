@@ -1,5 +1,8 @@
 """Checks of one parsed call: receiver, verb, arity, argument types, and, for gestures,
 motion and adverb names against the entity's motion library (language.md, section 2).
+
+A call that checks clean is bound once, here, into its typed action node (`nodes.py`):
+the timeline reads the node and never the call's arguments.
 """
 
 from __future__ import annotations
@@ -8,8 +11,18 @@ import difflib
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from mpmlc.diagnostics import Sink, Span
+from mpmlc.diagnostics import Severity, Sink, Span, codes
 from mpmlc.front.model import Argument, Call, Entity
+from mpmlc.front.nodes import (
+    ActionNode,
+    Gesture,
+    SetStateParameter,
+    Signal,
+    Speak,
+    UnknownVerb,
+    Wait,
+    Write,
+)
 from mpmlc.library.decl import LibraryDecl, MotionDecl
 
 # verb -> (parameter name, kind, required); kind: string | number | value (number or bool)
@@ -26,7 +39,7 @@ MAX_SECONDS = 86400.0  # one day: the most --max-duration allows, so no longer c
 _KIND_WORDS = {"string": "a string", "number": "a number", "value": "a number or true/false"}
 
 
-def did_you_mean(name: str, candidates: Iterable[str], what: str) -> str | None:
+def did_you_mean(name: str, candidates: Iterable[str], what: str) -> str:
     """A hint naming the closest candidate and listing a few.
 
     >>> did_you_mean("yuko", ["yuki", "ken"], "entities")
@@ -74,9 +87,9 @@ def bind(call: Call, verb: str, params: tuple[tuple[str, str, bool], ...],
     positional = call.positional()
     if len(positional) > len(params):
         extra = positional[len(params)]
-        names = ", ".join(p[0] for p in params)
-        sink.error("S212", f"{verb} takes at most {len(params)} argument"
-                   f"{'s' * (len(params) != 1)} ({names}); this is one too many",
+        listed = ", ".join(p[0] for p in params)
+        sink.error(codes.ARITY, f"{verb} takes at most {len(params)} argument"
+                   f"{'s' * (len(params) != 1)} ({listed}); this is one too many",
                    extra.span)
         ok = False
     for param, argument in zip(params, positional):
@@ -84,31 +97,33 @@ def bind(call: Call, verb: str, params: tuple[tuple[str, str, bool], ...],
     names = [p[0] for p in params]
     for name, argument in call.keywords().items():
         if name not in names:
-            sink.error("S214", f"{verb} has no parameter '{name}'", argument.span,
+            sink.error(codes.UNKNOWN_KEYWORD, f"{verb} has no parameter '{name}'", argument.span,
                        did_you_mean(name, names, "parameters"))
             ok = False
         elif name in bound:
-            sink.error("S212", f"'{name}' is given twice", argument.span)
+            sink.error(codes.ARITY, f"'{name}' is given twice", argument.span)
             ok = False
         else:
             bound[name] = argument
     for name, kind, required in params:
-        argument = bound.get(name)
-        if argument is None:
+        found = bound.get(name)
+        if found is None:
             if required:
-                sink.error("S212", f"{verb} needs {_KIND_WORDS[kind]} '{name}'",
+                sink.error(codes.ARITY, f"{verb} needs {_KIND_WORDS[kind]} '{name}'",
                            call.span, hint=f"for example {_example(verb)}")
                 ok = False
-        elif not _type_ok(argument.value, kind):
-            sink.error("S213", f"'{name}' of {verb} must be {_KIND_WORDS[kind]}, not "
+            continue
+        argument = found
+        if not _type_ok(argument.value, kind):
+            sink.error(codes.ARGUMENT_TYPE, f"'{name}' of {verb} must be {_KIND_WORDS[kind]}, not "
                        f"{_describe(argument.value)}", argument.span)
             ok = False
         elif name == "seconds" and float(argument.value) < 0:
-            sink.error("S216", f"seconds must not be negative ({argument.value:g})",
+            sink.error(codes.BAD_NUMBER, f"seconds must not be negative ({argument.value:g})",
                        argument.span)
             ok = False
         elif name == "seconds" and float(argument.value) > MAX_SECONDS:
-            sink.error("S216", f"seconds={argument.value:g} is longer than a day (the "
+            sink.error(codes.BAD_NUMBER, f"seconds={argument.value:g} is longer than a day (the "
                        f"limit is {MAX_SECONDS:g} s)", argument.span,
                        hint="a presentation is baked for at most --max-duration seconds")
             ok = False
@@ -123,54 +138,60 @@ def _example(verb: str) -> str:
 
 
 def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
-                  sink: Sink) -> MotionDecl | None:
-    """gesture(name, adverbs by position or keyword); returns the motion when known."""
+                  sink: Sink) -> tuple[Gesture | None, MotionDecl | None]:
+    """gesture(name, adverbs by position or keyword): the node (None on an error) and
+    the motion when known."""
     positional = call.positional()
     keywords = call.keywords()
     first = positional[0] if positional else keywords.get("name")
     if first is None:
-        sink.error("S212", "gesture needs the name of a motion", call.span,
+        sink.error(codes.ARITY, "gesture needs the name of a motion", call.span,
                    hint=f"for example {_example('gesture')}")
-        return None
+        return None, None
     if not isinstance(first.value, str):
-        sink.error("S213", f"the motion name must be a string, not {_describe(first.value)}",
+        sink.error(codes.ARGUMENT_TYPE,
+                   f"the motion name must be a string, not {_describe(first.value)}",
                    first.span)
-        return None
+        return None, None
     adverb_args = [a for a in positional if a is not first]
     named = {k: a for k, a in keywords.items() if a is not first}
     for argument in (*adverb_args, *named.values()):
         if not _type_ok(argument.value, "number"):
-            sink.error("S213", f"an adverb value must be a number, not "
+            sink.error(codes.ARGUMENT_TYPE, f"an adverb value must be a number, not "
                        f"{_describe(argument.value)}", argument.span)
-            return None
+            return None, None
     if not entity.animated or library is None:
-        return None
+        return Gesture(call.receiver, first.value), None
     motion = library.motion(first.value)
     if motion is None:
         gestures = [m.name for m in library.motions if m.kind == "gesture"]
-        sink.error("S220", f"the motion library of '{entity.name}' has no motion "
+        sink.error(codes.UNKNOWN_MOTION, f"the motion library of '{entity.name}' has no motion "
                    f"'{first.value}'", first.span, did_you_mean(first.value, gestures,
                                                                  "gestures"))
-        return None
+        return None, None
     if motion.kind != "gesture":
-        sink.error("S225", f"'{motion.name}' is a {motion.kind} motion, not a gesture",
+        sink.error(codes.NOT_A_GESTURE, f"'{motion.name}' is a {motion.kind} motion, not a gesture",
                    first.span, "secondary motions run by themselves; bind their adverbs "
                    "with <BindParameter type=\"secondary\">")
-        return None
+        return None, None
     if len(adverb_args) > len(motion.adverbs):
         extra = adverb_args[len(motion.adverbs)]
         listed = ", ".join(a.name for a in motion.adverbs) or "none"
-        sink.error("S212", f"'{motion.name}' has {len(motion.adverbs)} adverb"
+        sink.error(codes.ARITY, f"'{motion.name}' has {len(motion.adverbs)} adverb"
                    f"{'s' * (len(motion.adverbs) != 1)} ({listed}); this value is one too "
                    "many", extra.span)
-        return motion
+        return None, motion
+    ok = True
     given = {adverb.name: argument for adverb, argument in zip(motion.adverbs, adverb_args)}
     for name, argument in named.items():
         if motion.adverb(name) is None:
-            sink.error("S221", f"'{motion.name}' has no adverb '{name}'", argument.span,
+            sink.error(codes.UNKNOWN_ADVERB,
+                       f"'{motion.name}' has no adverb '{name}'", argument.span,
                        did_you_mean(name, [a.name for a in motion.adverbs], "adverbs"))
+            ok = False
         elif name in given:
-            sink.error("S212", f"the adverb '{name}' is given twice", argument.span)
+            sink.error(codes.ARITY, f"the adverb '{name}' is given twice", argument.span)
+            ok = False
         else:
             given[name] = argument
     for name, argument in given.items():
@@ -178,45 +199,87 @@ def check_gesture(call: Call, entity: Entity, library: LibraryDecl | None,
         value = float(argument.value)
         if adverb is not None and not adverb.min <= value <= adverb.max:
             clamped = min(max(value, adverb.min), adverb.max)
-            sink.warning("S222", f"{name}={value:g} is outside {adverb.min:g}..{adverb.max:g}"
+            sink.warning(codes.ADVERB_RANGE,
+                         f"{name}={value:g} is outside {adverb.min:g}..{adverb.max:g}"
                          f" for '{motion.name}'; clamped to {clamped:g}", argument.span)
-    return motion
+    if not ok:
+        return None, motion
+    adverbs = tuple((name, float(argument.value)) for name, argument in given.items())
+    return Gesture(call.receiver, first.value, adverbs), motion
 
 
 def check_call(call: Call, names: Names, libraries: dict[str, LibraryDecl | None],
-               sink: Sink) -> MotionDecl | None:
-    """All checks of one call; returns the gesture's motion when it is known."""
+               sink: Sink) -> tuple[ActionNode | None, MotionDecl | None]:
+    """All checks of one call: its typed node (None when the call has an error) and the
+    gesture's motion when it is known."""
+    before = len(sink.diagnostics)
+    node, motion = _check(call, names, libraries, sink)
+    if node is not None and any(d.severity is Severity.ERROR
+                                for d in sink.diagnostics[before:]):
+        node = None
+    return node, motion
+
+
+def _check(call: Call, names: Names, libraries: dict[str, LibraryDecl | None],
+           sink: Sink) -> tuple[ActionNode | None, MotionDecl | None]:
     entity = names.entities.get(call.receiver)
     if entity is None:
-        sink.error("S201", f"unknown entity '{call.receiver}' in action call",
+        sink.error(codes.UNKNOWN_ENTITY, f"unknown entity '{call.receiver}' in action call",
                    call.receiver_span, did_you_mean(call.receiver, names.entities, "entities"))
-        return None
+        return None, None
     if call.verb == "gesture":
         return check_gesture(call, entity, libraries.get(entity.name), sink)
     params = SIGNATURES.get(call.verb)
     if params is None:
-        sink.warning("S211", f"unknown verb '{call.verb}'; this action is skipped when baking",
+        sink.warning(codes.UNKNOWN_VERB,
+                     f"unknown verb '{call.verb}'; this action is skipped when baking",
                      call.verb_span, did_you_mean(call.verb, VERBS, "verbs"))
-        return None
+        return UnknownVerb(call.receiver, call.verb), None
     bound = bind(call, call.verb, params, sink)
     if bound is None:
-        return None
+        return None, None
     if call.verb == "setStateParameter":
         _check_state(call, entity, bound, sink)
     elif call.verb == "signal":
         name = str(bound["perception"].value)
         if name not in names.perceptions:
-            sink.error("S203", f"unknown perception '{name}'", bound["perception"].span,
+            sink.error(codes.UNKNOWN_PERCEPTION,
+                       f"unknown perception '{name}'", bound["perception"].span,
                        did_you_mean(name, names.perceptions, "perceptions")
                        + "; declare it with <Perception name=\"...\"/> in <Body>")
-    return None
+    return _node(call, bound), None
+
+
+def _number(argument: Argument | None, default: float) -> float:
+    """A bound number (true/false as 1.0/0.0), or `default` when it was not given."""
+    return default if argument is None else float(argument.value)
+
+
+def _node(call: Call, bound: dict[str, Argument]) -> ActionNode:
+    """The typed node of a call whose arguments `bind` matched and checked."""
+    who = call.receiver
+    if call.verb == "speak":
+        seconds = bound.get("seconds")
+        return Speak(who, str(bound["text"].value),
+                     None if seconds is None else float(seconds.value))
+    if call.verb == "write":
+        return Write(who, str(bound["text"].value))
+    if call.verb == "wait":
+        return Wait(who, max(_number(bound["seconds"], 0.0), 0.0))
+    if call.verb == "setStateParameter":
+        return SetStateParameter(who, str(bound["name"].value),
+                                 _number(bound["value"], 0.0),
+                                 max(_number(bound.get("seconds"), 0.0), 0.0))
+    assert call.verb == "signal", call.verb  # SIGNATURES has no other verb
+    return Signal(who, str(bound["perception"].value))
 
 
 def _check_state(call: Call, entity: Entity, bound: dict[str, Argument], sink: Sink) -> None:
     name_arg = bound["name"]
     parameter = entity.state_parameter(str(name_arg.value))
     if parameter is None:
-        sink.error("S223", f"'{entity.name}' has no state parameter '{name_arg.value}'",
+        sink.error(codes.UNKNOWN_STATE_PARAMETER,
+                   f"'{entity.name}' has no state parameter '{name_arg.value}'",
                    name_arg.span, did_you_mean(str(name_arg.value),
                                                [p.name for p in entity.state_parameters],
                                                "state parameters"))
@@ -224,13 +287,15 @@ def _check_state(call: Call, entity: Entity, bound: dict[str, Argument], sink: S
     value_arg = bound["value"]
     value = value_arg.value
     if parameter.type != "bool" and isinstance(value, bool):
-        sink.error("S213", f"'{parameter.name}' is a {parameter.type} parameter; give a "
+        sink.error(codes.ARGUMENT_TYPE,
+                   f"'{parameter.name}' is a {parameter.type} parameter; give a "
                    "number, not true/false", value_arg.span)
         return
     number = float(value)
     if not parameter.min <= number <= parameter.max:
         clamped = min(max(number, parameter.min), parameter.max)
-        sink.warning("S224", f"{number:g} is outside {parameter.min:g}..{parameter.max:g} "
+        sink.warning(codes.STATE_VALUE_RANGE,
+                     f"{number:g} is outside {parameter.min:g}..{parameter.max:g} "
                      f"for '{parameter.name}'; clamped to {clamped:g}", value_arg.span)
 
 

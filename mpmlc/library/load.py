@@ -8,34 +8,19 @@ its arrays meaningless: LP001-LP003, LP010, LP011, LP020, LP041.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from mpmlc.diagnostics import Sink, Span
-from mpmlc.library.decl import LibraryDecl, MotionDecl, SampleDecl
+from mpmlc.diagnostics import Sink, Span, codes
+from mpmlc.library.decl import MotionDecl, SampleDecl
 from mpmlc.library.footage import Footage
 from mpmlc.library.reader import read_library_decl
-from mpmlc.library.types import Library, MotionData, Skeleton
+from mpmlc.library.rules import run_rules
+from mpmlc.library.types import Library, LoadedLibrary, MotionData, Skeleton
 from mpmlc.motion import quat
 from mpmlc.motion.blend import SampleTrack
 from mpmlc.paths import name_too_long
-
-
-@dataclass
-class LoadedLibrary:
-    """Everything read from a library, good or bad, for lint and for load."""
-
-    decl: LibraryDecl
-    skeleton: Skeleton | None
-    footage: dict[tuple[str, str], Footage | None] = field(default_factory=dict)
-    tracks: dict[tuple[str, str], SampleTrack] = field(default_factory=dict)
-
-    def samples(self, motion: MotionDecl) -> list[tuple[SampleDecl, SampleTrack | None,
-                                                       Footage | None]]:
-        return [(s, self.tracks.get((motion.name, s.name)),
-                 self.footage.get((motion.name, s.name))) for s in motion.samples]
 
 
 def resolve(library: Path, relative: str) -> Path | None:
@@ -55,11 +40,12 @@ def resolve(library: Path, relative: str) -> Path | None:
 
 def _refused(what: str, value: str, library: Path, span: Span, sink: Sink) -> None:
     if name_too_long(value):
-        sink.error("LP002", f"{what} '{value[:60]}...' is refused: its file name is too "
-                   "long for the file system", span,
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{what} '{value[:60]}...' is refused: its file "
+                   "name is too long for the file system", span,
                    hint="a file name has at most 255 bytes, a path 4095")
         return
-    sink.error("LP002", f"{what} '{value[:200]}' leaves the library's folder (refused)", span,
+    sink.error(codes.FOOTAGE_UNREADABLE,
+               f"{what} '{value[:200]}' leaves the library's folder (refused)", span,
                hint=f"footage and skeleton paths are relative to the library file and stay "
                     f"in its folder ({library.parent})")
 
@@ -92,7 +78,8 @@ def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
             key = file.resolve() if file.exists() else file
             label = sample.footage
             if not file.is_file():
-                sink.error("LP002", f"sample '{sample.name}': footage '{sample.footage}' "
+                sink.error(codes.FOOTAGE_UNREADABLE,
+                           f"sample '{sample.name}': footage '{sample.footage}' "
                            + ("is not a regular file (a folder, pipe or device)"
                               if file.exists() else "does not exist"),
                            sample.span, hint="the footage path is relative to the library "
@@ -130,15 +117,16 @@ def fit(footage: Footage, skeleton: Skeleton, sample: SampleDecl,
     index = {n: j for j, n in enumerate(skeleton.names)}
     unknown = sorted(set(footage.names) - set(index))
     if unknown:
-        sink.error("LP003", f"sample '{sample.name}': footage {footage.label} animates "
+        sink.error(codes.SKELETON_MISMATCH,
+                   f"sample '{sample.name}': footage {footage.label} animates "
                    f"{len(unknown)} joint(s) the skeleton does not have: "
                    f"{', '.join(unknown[:8])}{' ...' if len(unknown) > 8 else ''}",
                    sample.span, hint="rename the joints in the footage, or use footage of "
                    "this skeleton")
         return None
     frames = footage.times.shape[0]
-    rotations = np.broadcast_to(skeleton.rest_rotations, (frames,) + skeleton.rest_rotations
-                                .shape).copy()
+    rest = skeleton.rest_rotations
+    rotations = np.broadcast_to(rest, (frames, *rest.shape)).copy()
     if footage.names:
         columns = np.array([index[n] for n in footage.names])
         rotations[:, columns] = footage.rotations
@@ -154,15 +142,14 @@ def fit(footage: Footage, skeleton: Skeleton, sample: SampleDecl,
     return SampleTrack(times, rotations, translations)
 
 
-STRUCTURAL = ("LP001", "LP002", "LP003", "LP010", "LP011", "LP020", "LP041")
+STRUCTURAL = (codes.LIBRARY_SCHEMA, codes.FOOTAGE_UNREADABLE, codes.SKELETON_MISMATCH,
+              codes.BOUNDARY_COUNT, codes.BOUNDARY_ORDER, codes.BAD_POSITION, codes.BAD_VALUES)
 
 
 def load_library(path: Path, sink: Sink) -> Library | None:
     """Read a library with its skeleton and footage into arrays (types.py); None when it
     has errors that make the arrays meaningless (those are reported; run lint-phases for
     the rest)."""
-    from mpmlc.library.lint import run_rules
-
     local = Sink()
     loaded = read_footage(path, local)
     if loaded is not None:

@@ -7,13 +7,15 @@ the skeleton (joints a footage does not animate keep their rest rotation).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from mpmlc.library.decl import LibraryDecl, MotionDecl
+from mpmlc.library.decl import LibraryDecl, MotionDecl, SampleDecl
+from mpmlc.library.footage import Footage
 from mpmlc.motion.blend import SampleTrack
+from mpmlc.motion.shepard import shepard_weights
 
 
 @dataclass(frozen=True)
@@ -86,6 +88,17 @@ class MotionData:
     def phase_count(self) -> int:
         return int(self.boundaries.shape[1] - 1)
 
+    def weights(self, values: np.ndarray) -> np.ndarray:
+        """The samples' Shepard weights (Q, K) at adverb values `values (Q, D)`
+        (motion.md section 2)."""
+        return shepard_weights(self.positions, values, self.lo, self.hi)
+
+    def blended_boundaries(self, values: np.ndarray) -> np.ndarray:
+        """The phase boundaries (Q, n+1) the samples blend to at `values (Q, D)`: the
+        Shepard weights, then the weighted sum of the samples' boundaries."""
+        result: np.ndarray = self.weights(values) @ self.boundaries
+        return result
+
 
 @dataclass(frozen=True)
 class Library:
@@ -96,3 +109,18 @@ class Library:
     @property
     def transition_rate(self) -> float:
         return self.decl.transition_rate
+
+
+@dataclass
+class LoadedLibrary:
+    """Everything read from a library, good or bad, for lint and for load."""
+
+    decl: LibraryDecl
+    skeleton: Skeleton | None
+    footage: dict[tuple[str, str], Footage | None] = field(default_factory=dict)
+    tracks: dict[tuple[str, str], SampleTrack] = field(default_factory=dict)
+
+    def samples(self, motion: MotionDecl) -> list[tuple[SampleDecl, SampleTrack | None,
+                                                       Footage | None]]:
+        return [(s, self.tracks.get((motion.name, s.name)),
+                 self.footage.get((motion.name, s.name))) for s in motion.samples]

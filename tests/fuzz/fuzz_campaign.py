@@ -254,7 +254,7 @@ def _child(mutant: Mutant, folder: Path) -> None:
         code = 0
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else 1
-    except BaseException:  # noqa: BLE001 - reported as exit 71 with the traceback
+    except BaseException:
         import traceback
 
         traceback.print_exc()

@@ -121,14 +121,14 @@ def _argument(rng: random.Random) -> str:
     if kind < 0.35:
         return rng.choice(STRINGS)
     if kind < 0.75:
-        return rng.choice(ODD_NUMBERS[:30] + ["0.5", "1", "2", "0.2"])
+        return rng.choice([*ODD_NUMBERS[:30], "0.5", "1", "2", "0.2"])
     if kind < 0.85:
         return rng.choice(["true", "false", "True", "none", "(", ")", ",", "=", "x"])
-    return f"{rng.choice(KEYWORDS)}={rng.choice(ODD_NUMBERS[:20] + ['0.5'])}"
+    return f"{rng.choice(KEYWORDS)}={rng.choice([*ODD_NUMBERS[:20], '0.5'])}"
 
 
 def call_text(rng: random.Random, receivers: list[str]) -> str:
-    receiver = rng.choice(receivers + ["nobody", "", "yuki.yuki"])
+    receiver = rng.choice([*receivers, "nobody", "", "yuki.yuki"])
     verb = rng.choice(VERBS)
     arguments = ", ".join(_argument(rng) for _ in range(rng.choice([0, 1, 1, 2, 2, 3, 4])))
     text = f"{receiver}.{verb}({arguments})"
@@ -139,7 +139,7 @@ def call_text(rng: random.Random, receivers: list[str]) -> str:
 
 def action_mutation(seed: bytes, rng: random.Random) -> bytes:
     root = _tree(seed)
-    actions = [e for e in root.iter("Action")]
+    actions = list(root.iter("Action"))
     receivers = sorted({e.get("name", "") for e in root.iter("Entity")} - {""}) or ["yuki"]
     for _ in range(rng.randint(1, 3)):
         if not actions:
@@ -184,7 +184,7 @@ def timeline_mutation(seed: bytes, rng: random.Random) -> bytes:
             rng.choice(tasks).set("priority", rng.choice(["-1", "0", "5", "1e9", "1000000001",
                                                           "x", "9" * 30]))
         elif op == "start_ref":
-            actions = [a for a in rng.choice(tasks).iter("Action")]
+            actions = list(rng.choice(tasks).iter("Action"))
             if len(actions) > 1:
                 first, later = actions[0], rng.choice(actions[1:])
                 first.set("id", first.get("id") or "a0")
