@@ -16,6 +16,7 @@ from fuzz_mutators import MUTATORS
 SHORT = int(os.environ.get("MPMLC_FUZZ_MUTANTS", "240"))
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="the campaign forks a child per mutant")
 def test_the_short_campaign_finds_nothing() -> None:
     report = fuzz_campaign.run(seed=18, mutants=SHORT, jobs=2, validate_glbs=2)

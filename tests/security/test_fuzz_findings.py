@@ -394,6 +394,7 @@ def signalling_storm(tasks: int, per_task: int, wait: float = 0.001) -> str:
             "</Body></MPML3D>\n")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tasks, per_task, wait, limit", [(30, 3, 1, "3600"),
                                                          (60, 2, 20, "86400"),
                                                          (60, 8, 0.001, "86400")])
@@ -420,6 +421,7 @@ def long_bake_document(agents: int, seconds: int) -> str:
             f"{tasks}</Body></MPML3D>\n")
 
 
+@pytest.mark.slow
 def test_a_long_multi_agent_bake_stays_under_1_gb(tmp_path: Path) -> None:
     doc = tmp_path / "long.mpml"
     doc.write_text(long_bake_document(4, 3590), encoding="utf-8")
@@ -433,6 +435,7 @@ def test_a_long_multi_agent_bake_stays_under_1_gb(tmp_path: Path) -> None:
         assert code == 1 and "G504" in stderr and not out.exists(), stderr[-2000:]
 
 
+@pytest.mark.slow
 def test_a_long_bake_at_240_fps_is_refused_before_it_starts(tmp_path: Path) -> None:
     doc = tmp_path / "long.mpml"
     doc.write_text(long_bake_document(4, 3590), encoding="utf-8")
