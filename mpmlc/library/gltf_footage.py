@@ -31,6 +31,7 @@ import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.footage import Footage, check_finite, check_unit, find_flips, read_regular_file
+from mpmlc.library.gltf_shape import cycle_problem, shape_problem
 from mpmlc.motion import quat, sampling
 from mpmlc.paths import name_too_long
 
@@ -125,26 +126,6 @@ def open_gltf(path: Path, sink: Sink, span: Span, label: str | None = None) -> G
     return None
 
 
-_OBJECT_LISTS = ("accessors", "animations", "bufferViews", "buffers", "images", "materials",
-                 "meshes", "nodes", "samplers", "scenes", "skins", "textures", "cameras")
-
-
-def _check_shape(raw: dict[str, Any]) -> None:
-    """The lists the reader walks hold objects: a `null` among the nodes or buffers (which
-    pygltflib passes on as None) is a broken file, not an attribute error later."""
-    for key in _OBJECT_LISTS:
-        items = raw.get(key, [])
-        if not isinstance(items, list) or not all(isinstance(i, dict) for i in items):
-            raise GltfError(f"'{key}' is not a list of objects")
-    for i, animation in enumerate(raw.get("animations", [])):
-        for key in ("channels", "samplers"):
-            items = animation.get(key, [])
-            if not isinstance(items, list) or not all(isinstance(c, dict) for c in items):
-                raise GltfError(f"animation {i}: '{key}' is not a list of objects")
-        if not all(isinstance(c.get("target", {}), dict) for c in animation.get("channels", [])):
-            raise GltfError(f"animation {i}: a channel's 'target' is not an object")
-
-
 def _open(path: Path) -> GltfFile:
     import pygltflib
 
@@ -162,7 +143,9 @@ def _open(path: Path) -> GltfFile:
         raise GltfError("not a glTF: the JSON has no 'asset' object")
     if not str(raw["asset"].get("version", "")).startswith("2."):
         raise GltfError(f"glTF version {raw['asset'].get('version')!r}; only 2.x is read")
-    _check_shape(raw)
+    problem = shape_problem(raw)
+    if problem:
+        raise GltfError(problem)
     from mpmlc.library.gltf_json import fast_from_json
 
     doc = fast_from_json(raw)
@@ -190,26 +173,10 @@ def _open(path: Path) -> GltfFile:
             if c in parents or c == p:
                 raise GltfError(f"node {c} has two parents (the nodes are not a tree)")
             parents[c] = p
-    _refuse_cycles(parents)
+    problem = cycle_problem(parents)
+    if problem:
+        raise GltfError(problem)
     return GltfFile(path, doc, buffers, parents)
-
-
-def _refuse_cycles(parents: dict[int, int]) -> None:
-    """One parent per node is not yet a tree: nodes that are each other's child (a
-    cycle) would make every walk up to the root endless. Each node is walked once."""
-    done: set[int] = set()  # nodes whose ancestors end at a root
-    for start in parents:
-        walk: list[int] = []
-        seen: set[int] = set()
-        node: int | None = start
-        while node is not None and node not in done:
-            if node in seen:
-                raise GltfError(f"nodes {sorted(seen)[:8]} are each other's ancestors (a "
-                                "cycle: the nodes are not a tree)")
-            seen.add(node)
-            walk.append(node)
-            node = parents.get(node)
-        done.update(walk)
 
 
 # the elements of one accessor (checked before any allocation); the keys of
