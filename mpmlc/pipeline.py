@@ -20,6 +20,7 @@ from mpmlc.front.options import FrontOptions
 
 if TYPE_CHECKING:  # each stage's options live in the stage (and import numpy there)
     from mpmlc.bake.options import BakeOptions, Progress
+    from mpmlc.library.types import Library, Skeleton
     from mpmlc.timeline.options import TimelineOptions
     from mpmlc.timeline.types import Timeline
 
@@ -37,7 +38,7 @@ def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
     document = validate(path, front, sink)
     if document is None or sink.has_errors:
         return None
-    from mpmlc.library import load_library, load_model
+    from mpmlc.library import load_library
     from mpmlc.timeline import build_timeline
 
     libraries = {}
@@ -50,16 +51,49 @@ def simulate(path: Path, front: FrontOptions, options: TimelineOptions,
             libraries[entity.library_path] = library
     if sink.has_errors:
         return None
-    models = {}  # an entity's own model, when its library's skeleton has no mesh (BVH)
+    bodies = entity_bodies(document, libraries, sink)
+    if bodies is None:
+        return None
+    by_key: dict[Path | str, Library] = dict(libraries.items())
+    by_key.update(bodies.items())
+    return build_timeline(document, by_key, options, sink)
+
+
+def entity_bodies(document: Document, libraries: dict[Path, Library],
+                  sink: Sink) -> dict[str, Library] | None:
+    """The model is the body: per entity whose model is not its library's skeleton, the
+    library as the model plays it (retargeted, once per library and model; by joint name
+    when the model rigs the library's own skeleton), by entity name. A model the entity
+    names must be able to play the library (else S254, at its Resource when it has one);
+    the bundled girl, given to an entity that names no model, plays a library only when
+    its skeleton is humanoid, and the library's own skeleton is the body otherwise."""
+    from mpmlc.library.model import body_for, same_file
+
+    bodies: dict[str, Library] = {}
+    models: dict[Path, Skeleton | None] = {}
+    done: dict[tuple[Path, Path], Library | None] = {}
     for entity in document.entities:
-        library = libraries.get(entity.library_path) if entity.library_path else None
-        if (entity.animated and library is not None and library.skeleton.mesh is None
-                and entity.model_path is not None):
+        if not entity.animated or entity.library_path is None or \
+                entity.library_path not in libraries:
+            continue
+        library = libraries[entity.library_path]
+        model = entity.model_path
+        if model is None or model.suffix.lower() not in (".glb", ".gltf") or \
+                same_file(model, library.skeleton.source):
+            continue
+        named = entity.resource_path is not None or any(r.type == "model"
+                                                        for r in entity.resources)
+        if not named and library.skeleton.humanoid is None:
+            continue
+        key = (entity.library_path, model)
+        if key not in done:
             span = next((r.span for r in entity.resources if r.type == "model"), entity.span)
-            mesh = load_model(entity.model_path, library.skeleton, sink, span)
-            if mesh is not None:
-                models[entity.name] = mesh
-    return build_timeline(document, libraries, options, sink, models)
+            done[key] = body_for(library, model, models, sink, span)
+        body = done[key]
+        if body is None:
+            return None
+        bodies[entity.name] = body
+    return bodies
 
 
 def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,

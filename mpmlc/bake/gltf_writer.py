@@ -27,10 +27,20 @@ import pygltflib
 
 from mpmlc.bake.evaluate import BakedTrack
 from mpmlc.bake.figure import capsule_figure
-from mpmlc.bake.gltf_pack import Accessor, Animation, Channel, Material, Mesh, Node, Scene, Skin
+from mpmlc.bake.gltf_pack import (
+    Accessor,
+    Animation,
+    Channel,
+    Material,
+    Mesh,
+    Node,
+    Primitive,
+    Scene,
+    Skin,
+)
 from mpmlc.bake.keys import reduce_rotation_keys, reduce_translation_keys
 from mpmlc.front.model import Entity
-from mpmlc.library.types import Skeleton, SkinnedMesh
+from mpmlc.library.types import MaterialData, Skeleton, SkinnedMesh
 from mpmlc.motion import quat
 from mpmlc.timeline.types import Timeline
 
@@ -80,8 +90,12 @@ def build_joints(skeleton: Skeleton) -> list[Node]:
     return joints
 
 
-def build_material(name: str, mesh: SkinnedMesh) -> Material:
-    return Material(name=name, base_color=tuple(float(c) for c in mesh.base_color))  # type: ignore[arg-type]
+def build_material(material: MaterialData) -> Material:
+    return Material(name=material.name,
+                    base_color=tuple(float(c) for c in material.base_color),  # type: ignore[arg-type]
+                    metallic=material.metallic, roughness=material.roughness,
+                    emissive=material.emissive, double_sided=material.double_sided,
+                    alpha_mode=material.alpha_mode, alpha_cutoff=material.alpha_cutoff)
 
 
 def _unit_normals(mesh: SkinnedMesh) -> np.ndarray:
@@ -118,10 +132,13 @@ def build_mesh(name: str, mesh: SkinnedMesh) -> Mesh:
                              pygltflib.ARRAY_BUFFER),
         "WEIGHTS_0": Accessor(weights.astype(np.float32), "VEC4", pygltflib.ARRAY_BUFFER),
     }
-    return Mesh(name=name, attributes=attributes,
-                indices=Accessor(np.asarray(mesh.indices, dtype=np.uint32), "SCALAR",
-                                 pygltflib.ELEMENT_ARRAY_BUFFER),
-                material=build_material(name, mesh))
+    indices = np.asarray(mesh.indices, dtype=np.uint32)
+    # one primitive per part of the model (each keeps its own material); a morph-target
+    # (viseme) channel would add `targets` to these primitives and `weights` to the node
+    return Mesh(name=name, attributes=attributes, primitives=[
+        Primitive(Accessor(indices[p.first:p.first + p.count], "SCALAR",
+                           pygltflib.ELEMENT_ARRAY_BUFFER), build_material(p.material))
+        for p in mesh.primitives()])
 
 
 def build_skin(name: str, skeleton: Skeleton, joints: list[Node], mesh: SkinnedMesh) -> Skin:
@@ -131,13 +148,10 @@ def build_skin(name: str, skeleton: Skeleton, joints: list[Node], mesh: SkinnedM
 
 
 def body_mesh(baked: BakedTrack) -> SkinnedMesh:
-    """The character's mesh: the skeleton's own, else the model resource's (loaded by the
-    library stage), else capsules."""
+    """The character's mesh: its skeleton's own (the entity's model, onto which the
+    library was retargeted, or the library's skeleton file), else capsules."""
     skeleton = baked.skeleton
-    if skeleton.mesh is not None:
-        return skeleton.mesh
-    model = baked.track.model_mesh
-    return model if model is not None else capsule_figure(skeleton)
+    return skeleton.mesh if skeleton.mesh is not None else capsule_figure(skeleton)
 
 
 class _Times:

@@ -141,11 +141,18 @@ RESOURCE_ESCAPE: Final = _code(
     "a resource path that leaves the document folder and every resource folder")
 BAD_LIBRARY: Final = _code(
     "S252", "bad-library", ERROR, "the entity's motion library has errors (run lint-phases on it)")
-MODEL_UNUSABLE: Final = _code(
-    "S254", "model-unusable", WARNING,
-    "a model resource that cannot be read or does not fit the motion library's skeleton")
 NO_HUMAN_ENTITY: Final = _code(
     "S253", "no-human-entity", NOTE, "an entity whose type is not human is a static prop")
+MODEL_UNUSABLE: Final = _code(
+    "S254", "model-unusable", ERROR,
+    "an entity's model has no usable skinned skeleton, or the library cannot be retargeted "
+    "onto it")
+RETARGET_DROPPED: Final = _code(
+    "S255", "retarget-dropped", NOTE,
+    "bones of the motion library that the entity's model lacks (their motion is dropped)")
+TEXTURES_DROPPED: Final = _code(
+    "S256", "textures-dropped", NOTE,
+    "the textures of an entity's model are not carried into the bake (their factors are)")
 UNUSED_PERCEPTION: Final = _code(
     "S260", "unused-perception", NOTE, "a perception that no task starts on")
 # --- T3xx: the timeline --------------------------------------------------------------------
@@ -163,6 +170,9 @@ VITAL_DELAY: Final = _code("T306", "vital-delay", NOTE, "an interruption delayed
 SYNC_POINT_CUT: Final = _code(
     "T308", "sync-point-cut", NOTE,
     "an action synced to a word that an interruption cut from its speech, skipped")
+INSTANT_RESTYLE: Final = _code(
+    "T309", "instant-restyle", WARNING,
+    "a zero-second setStateParameter that restyles a playing gesture: its pose jumps")
 # --- LPxxx: motion libraries (spec/library.md) ---------------------------------------------
 LIBRARY_SCHEMA: Final = _code(
     "LP001", "library-schema", ERROR,
@@ -173,6 +183,16 @@ FOOTAGE_UNREADABLE: Final = _code(
 SKELETON_MISMATCH: Final = _code(
     "LP003", "skeleton-mismatch", ERROR,
     "a footage animates a joint the skeleton lacks, or the skeleton is not a tree")
+BONE_MAP: Final = _code(
+    "LP004", "bone-map", ERROR,
+    "a bone map names an unknown humanoid bone or joint, names one twice, or leaves a "
+    "required bone unmapped")
+BAD_REST_POSE: Final = _code(
+    "LP005", "bad-rest-pose", ERROR,
+    "a declared rest pose whose footage, frame or time cannot be used")
+BONE_MAP_USED: Final = _code(
+    "LP006", "bone-map-used", NOTE,
+    "the humanoid bone map a skeleton was given (lint-phases -v)")
 BOUNDARY_COUNT: Final = _code(
     "LP010", "boundary-count", ERROR, "a sample without exactly n + 1 boundaries for n phases")
 BOUNDARY_ORDER: Final = _code(
@@ -188,7 +208,7 @@ BAD_POSITION: Final = _code(
 SAME_POSITION: Final = _code(
     "LP021", "same-position", ERROR, "two samples of one motion at the same position")
 EXPRESSION_HOLE: Final = _code(
-    "LP022", "expression-hole", WARNING, "a point of the adverb box far from every sample")
+    "LP022", "expression-hole", WARNING, "the samples do not cover the adverb box")
 HOLD_NOT_STILL: Final = _code(
     "LP030", "hold-not-still", ERROR,
     "a hold phase whose start and end differ in pose or angular velocity")
@@ -206,6 +226,17 @@ BAD_VALUES: Final = _code(
     "NaN or infinite values, or rotation keys that are not unit quaternions")
 SIGN_FLIP: Final = _code(
     "LP050", "sign-flip", WARNING, "a quaternion track that flips sign between neighbouring keys")
+TOO_FAST: Final = _code(
+    "LP060", "too-fast", WARNING, "a joint turning faster than a human's (per joint group)")
+TWIST_RANGE: Final = _code(
+    "LP061", "twist-range", WARNING, "a forearm twisted beyond pronation and supination")
+OFF_HINGE: Final = _code(
+    "LP062", "off-hinge", WARNING, "an elbow or knee bending out of its hinge plane")
+STILL_BODY: Final = _code(
+    "LP063", "still-body", WARNING, "a gesture that moves nothing but the arms")
+HAND_INSIDE: Final = _code(
+    "LP064", "hand-inside", WARNING,
+    "a hand or finger inside another body part at a still moment")
 # --- G5xx: output --------------------------------------------------------------------------
 OUTPUT_UNWRITABLE: Final = _code(
     "G500", "output-unwritable", ERROR, "the output file cannot be written")

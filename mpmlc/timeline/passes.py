@@ -7,6 +7,7 @@ Passes stop at a fixed point (1e-9 s) or after MAX_PASSES; the best pass is kept
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
 from mpmlc.diagnostics import Sink
@@ -47,8 +48,8 @@ def _same_hints(a: Hints, b: Hints) -> bool:
         abs(a[k][0] - b[k][0]) <= CONVERGED and abs(a[k][1] - b[k][1]) <= CONVERGED for k in a)
 
 
-def plan(document: Document, libraries: dict[Path, Library], max_duration: float, sink: Sink,
-         events: tuple[tuple[str, float], ...]) -> tuple[Scheduler, float]:
+def plan(document: Document, libraries: Mapping[Path | str, Library], max_duration: float,
+         sink: Sink, events: tuple[tuple[str, float], ...]) -> tuple[Scheduler, float]:
     """Simulate in passes (at most MAX_PASSES) so that aligned gestures can begin before
     their sync point is known: each pass begins them at the times the previous pass
     found (`next_hints`), until those times are a fixed point (to CONVERGED s) or every

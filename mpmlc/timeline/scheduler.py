@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Mapping
 from typing import Any
 
 from mpmlc.diagnostics import Sink, codes
@@ -70,7 +71,7 @@ Hints = dict[ActionKey, tuple[float, float]]  # aligned gestures' (sync point, b
 
 
 class Scheduler:
-    def __init__(self, document: Document, libraries: dict[Any, Library], max_duration: float,
+    def __init__(self, document: Document, libraries: Mapping[Any, Library], max_duration: float,
                  sink: Sink, hints: dict[tuple[str, int, int], tuple[float, float]] | None = None
                  ) -> None:
         self.doc = document
@@ -97,8 +98,10 @@ class Scheduler:
         self.bodies: dict[str, Body] = {}
         listener = Listener(self._gesture_ended, self._phase_started, self.events.append)
         for e in document.entities:
-            if e.animated and e.library_path is not None and e.library_path in libraries:
-                self.bodies[e.name] = Body(e.name, libraries[e.library_path], self.stores[e.name],
+            # by entity name: the library retargeted onto the entity's own model
+            library = libraries.get(e.name, libraries.get(e.library_path))
+            if e.animated and e.library_path is not None and library is not None:
+                self.bodies[e.name] = Body(e.name, library, self.stores[e.name],
                                            listener, max_duration + 1.0)
         self.tasks_by_perception: dict[str, list[Task]] = {}
         for task in document.tasks:

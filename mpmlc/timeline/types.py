@@ -18,7 +18,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from mpmlc.front.model import Entity
-from mpmlc.library.types import Library, SkinnedMesh
+from mpmlc.library.types import Library
 
 
 class Segment(Protocol):
@@ -136,7 +136,6 @@ class EntityTrack:
     library: Library
     segments: tuple[Segment, ...]
     state: dict[str, StateCurve]
-    model_mesh: SkinnedMesh | None = None  # the model resource's, when the skeleton has none
 
 
 @dataclass(frozen=True)
