@@ -276,6 +276,7 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
     if output.suffix.lower() not in (".glb", ".gltf"):
         raise click.BadParameter(f"'{output}' must end in .glb or .gltf", param_hint="-o")
     file = files[0]
+    _check_output_paths(file, (("-o", output), ("--trace", trace), ("--captions", captions)))
 
     def body(sink: Sink) -> None:
         _terminate_as_interrupt()  # inside _run, so a signal right after it is handled
@@ -283,7 +284,7 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
         if sink.has_errors:
             return
         options = BakeOptions(output, fps, tolerance, trace, captions, not no_secondary,
-                              timeline)
+                              timeline, strict=report.strict)
         with _progress(report) as progress:
             run_bake(file, FrontOptions(tuple(resource_dirs)), options, sink, progress)
     _run(report, body)
@@ -319,6 +320,16 @@ def _bake_many(files: tuple[Path, ...], output: Path | None, out_dir: Path | Non
         _report_crashes(outcomes, report)
         sys.exit(batch.worst(outcomes))
     _run(report, body)
+
+
+def _check_output_paths(document: Path, outputs: Sequence[tuple[str, Path | None]]) -> None:
+    """Two outputs on one path, or an output on the input document, is a usage error
+    (exit 2), found before anything is read or written: the last one written would win."""
+    from mpmlc.paths import output_collision
+
+    problem = output_collision(document, outputs)
+    if problem is not None:
+        raise click.UsageError(problem)
 
 
 class _progress:

@@ -108,7 +108,7 @@ def bake(path: Path, front: FrontOptions, options: BakeOptions, sink: Sink,
     """Simulate, then evaluate every frame and write the glTF (and trace, captions)
     atomically. Returns the timeline when the output was written."""
     timeline = simulate(path, front, options.timeline, sink, load)
-    if timeline is None or sink.has_errors:
+    if timeline is None or sink.has_errors or (options.strict and sink.warnings):
         return None
     from mpmlc.bake import bake_timeline
 

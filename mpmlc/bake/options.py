@@ -20,3 +20,4 @@ class BakeOptions:
     captions: Path | None = None
     secondary: bool = True
     timeline: TimelineOptions = field(default_factory=TimelineOptions)
+    strict: bool = False  # --strict: a warning fails the bake before anything is written

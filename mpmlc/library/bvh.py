@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
+from mpmlc.diagnostics.lines import split_lines
 from mpmlc.library.footage import Footage, read_regular_file
 from mpmlc.motion import quat
 
@@ -112,7 +113,7 @@ def _parse_hierarchy(toks: list[tuple[str, int]]) -> tuple[list[BvhJoint], int]:
                 raise _BvhError(line, "'{' without ROOT, JOINT or End Site before it")
             if pending.get("end"):
                 stack.append(-2)
-                pending = {"end_of": stack[-2]}
+                pending = None  # a second '{' after an End Site opens nothing
             else:
                 joints.append(BvhJoint(str(pending["name"]), int(pending["parent"]),  # type: ignore[call-overload]
                                        (0.0, 0.0, 0.0), (), None, int(pending["line"])))  # type: ignore[call-overload]
@@ -199,7 +200,7 @@ def read_bvh(path: Path, sink: Sink, span: Span, label: str | None = None) -> Bv
                    f"{label}: cannot read the footage ({exc.strerror or exc})", span,
                    hint="check the footage path, relative to the library file")
         return None
-    lines = text.splitlines()
+    lines = split_lines(text)
     try:
         return _parse(path, lines, sink, span, label)
     except _BvhError as exc:
@@ -281,6 +282,25 @@ def _rotation_of(joint_values: np.ndarray, axes: str) -> np.ndarray:
         v[:, _AXES[axis]] = np.deg2rad(joint_values[:, k])
         q = quat.multiply(q, quat.exp_map(v))
     return q
+
+
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def scale_fits(bvh: BvhFile, scale: float, sink: Sink, span: Span, what: str) -> bool:
+    """Whether the file's lengths times `scale` are metres a glTF float32 accessor can
+    hold; LP041 otherwise. Checked before multiplying, which would overflow float64 too."""
+    offsets = [abs(v) for j in bvh.joints for v in (*j.offset, *(j.end_site or ()))]
+    columns = [c for c, ch in enumerate(ch for j in bvh.joints for ch in j.channels)
+               if ch[1:].lower() == "position"]
+    largest = max(offsets + ([float(np.abs(bvh.values[:, columns]).max())] if columns and
+                             bvh.values.size else []), default=0.0)
+    if largest == 0.0 or abs(scale) <= _FLOAT32_MAX / largest:
+        return True
+    sink.error(codes.BAD_VALUES, f"{what}: {bvh.path.name} has lengths up to {largest:g} file "
+               f"units; at scale {scale:g} they exceed float32's 3.4e38 m (glTF's accessors)", span,
+               hint="the scale turns file units into metres: 0.01 for centimetres")
+    return False
 
 
 def bvh_footage(bvh: BvhFile, scale: float, label: str | None = None) -> Footage:

@@ -13,6 +13,7 @@ from mpmlc.library.footage import Footage
 from mpmlc.library.types import Skeleton
 from mpmlc.motion import quat
 from mpmlc.motion.blend import SampleTrack
+from mpmlc.paths import name_too_long
 
 
 def resolve(library: Path, relative: str) -> Path | None:
@@ -20,7 +21,7 @@ def resolve(library: Path, relative: str) -> Path | None:
     symlinks are resolved, inside its folder; None (refused) for an absolute path or one
     that leaves the folder, so nothing outside a library is ever read."""
     given = Path(relative)
-    if given.is_absolute() or not relative.strip():
+    if given.is_absolute() or not relative.strip() or name_too_long(relative):
         return None
     folder = library.parent.resolve()
     try:

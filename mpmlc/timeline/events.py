@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 from mpmlc.diagnostics import Sink, Span, codes
+from mpmlc.diagnostics.lines import split_lines
 
 
 def parse_event(text: str) -> tuple[str, float] | None:
@@ -32,7 +33,7 @@ def read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float], 
     if path is None:
         return ()
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        lines = split_lines(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as exc:
         sink.error(codes.BAD_EVENT, f"cannot read the events file: {exc.__class__.__name__}",
                    Span(str(path)))
