@@ -287,6 +287,7 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
     if audio is not None and audio.suffix.lower() != ".wav":
         raise click.BadParameter(f"'{audio}' must end in .wav", param_hint="--audio")
     file = files[0]
+    _check_output_paths(file, (("-o", output), ("--trace", trace), ("--captions", captions)))
 
     def body(sink: Sink) -> None:
         _terminate_as_interrupt()  # inside _run, so a signal right after it is handled
@@ -294,7 +295,8 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
         if sink.has_errors:
             return
         options = BakeOptions(output, fps, tolerance, trace, captions, not no_secondary,
-                              timeline=timeline, audio=audio, no_audio=no_audio)
+                              timeline, strict=report.strict, audio=audio,
+                              no_audio=no_audio)
         with _progress(report) as progress:
             run_bake(file, FrontOptions(tuple(resource_dirs)), options, sink, progress)
     _run(report, body)
@@ -330,6 +332,16 @@ def _bake_many(files: tuple[Path, ...], output: Path | None, out_dir: Path | Non
         _report_crashes(outcomes, report)
         sys.exit(batch.worst(outcomes))
     _run(report, body)
+
+
+def _check_output_paths(document: Path, outputs: Sequence[tuple[str, Path | None]]) -> None:
+    """Two outputs on one path, or an output on the input document, is a usage error
+    (exit 2), found before anything is read or written: the last one written would win."""
+    from mpmlc.paths import output_collision
+
+    problem = output_collision(document, outputs)
+    if problem is not None:
+        raise click.UsageError(problem)
 
 
 class _progress:

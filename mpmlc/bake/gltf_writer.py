@@ -21,7 +21,7 @@ Layout of a bake (one scene):
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable
 from dataclasses import replace
 from typing import Any
 
@@ -247,14 +247,18 @@ def timeline_extras(timeline: Timeline, fps: float, version: str) -> dict[str, A
                       "captions": captions_json(timeline)}}
 
 
-def build_scene(timeline: Timeline, baked: Sequence[BakedTrack], fps: float, tolerance: float,
+def build_scene(timeline: Timeline, baked: Iterable[BakedTrack], fps: float, tolerance: float,
                 version: str) -> Scene:
-    """Every entity's nodes, meshes and skins, and the one animation."""
+    """Every entity's nodes, meshes and skins, and the one animation. `baked` may be a
+    generator (evaluate.iter_timeline): each track is dropped once its float32 channels
+    are built, before the next one is evaluated."""
     roots: list[Node] = []
     bodies: list[Node] = []
     channels: list[Channel] = []
-    times = _Times(baked[0].times) if baked else None
-    for entry in baked:
+    times: _Times | None = None
+    tracks = iter(baked)
+    while (entry := next(tracks, None)) is not None:
+        times = times or _Times(entry.times)
         entity = entry.track.entity
         joints = build_joints(entry.skeleton)
         translation, rotation = placement(entity)
@@ -265,7 +269,6 @@ def build_scene(timeline: Timeline, baked: Sequence[BakedTrack], fps: float, tol
         body = Node(name=f"{entity.name}_body", mesh=build_mesh(f"{entity.name}_body", mesh),
                     skin=build_skin(entity.name, entry.skeleton, joints, mesh))
         bodies.append(body)
-        assert times is not None
         if not has_visemes(mesh):  # lip sync by the jaw, where there is one
             entry = replace(entry, rotations=jaw_rotations(
                 timeline, entity.name, entry.skeleton, entry.times, entry.rotations))
@@ -274,6 +277,7 @@ def build_scene(timeline: Timeline, baked: Sequence[BakedTrack], fps: float, tol
             weights = morph_weights(timeline, entity.name, mesh.morph_names, entry.times)
             channels.append(morph_weights_channel(body, times.get(
                 np.arange(entry.times.shape[0])), weights))
+        del entry  # its float64 poses go before the next track is evaluated
     for entity in timeline.static_entities:
         translation, rotation = placement(entity)
         roots.append(Node(name=entity.name, translation=translation, rotation=rotation,

@@ -20,5 +20,6 @@ class BakeOptions:
     captions: Path | None = None
     secondary: bool = True
     timeline: TimelineOptions = field(default_factory=TimelineOptions)
+    strict: bool = False  # --strict: a warning fails the bake before anything is written
     audio: Path | None = None  # the WAV; None: `<output stem>.wav` when the document speaks
     no_audio: bool = False

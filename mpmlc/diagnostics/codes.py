@@ -272,7 +272,8 @@ BAD_OPTION: Final = _code(
     "G503", "bad-option", ERROR, "an option value that is out of range (fps, tolerance)")
 BAKE_TOO_LARGE: Final = _code(
     "G504", "bake-too-large", ERROR,
-    "a bake of more joint-frames than memory allows (a long timeline at a high --fps)")
+    "a bake that would need more memory or write a larger file than allowed "
+    "(a long timeline at a high --fps)")
 BAD_AUDIO_NAME: Final = _code("G505", "bad-audio-name", ERROR, "an --audio path that is not .wav")
 NO_MOUTH: Final = _code(
     "G506", "no-mouth", NOTE,

@@ -53,6 +53,31 @@ def is_secret(name: str) -> bool:
     return bool(_SECRET.search(name))
 
 
+# a Property start tag and the text after it, found in the raw text: a document that
+# does not parse (or not yet) still has its credentials masked in the source lines shown
+_PROPERTY_TEXT = re.compile(
+    r"<Property\b[^<>]*?\bname\s*=\s*([\"'])([^\"'<>]*)\1[^<>]*>([^<]*)")
+_REFERENCE = re.compile(r"&(#x[0-9A-Fa-f]{1,6}|#[0-9]{1,7}|lt|gt|amp|quot|apos);")
+
+
+def textual_secrets(text: str) -> set[str]:
+    """The values of password-like properties, read textually (before any parse): as
+    written, stripped, and with character references decoded.
+
+    >>> sorted(textual_secrets("<Property name='api_token' > a&amp;b</Propertyy>"))
+    ['a&amp;b', 'a&b']
+    """
+    from html import unescape
+
+    found = set()
+    for m in _PROPERTY_TEXT.finditer(text):
+        if is_secret(m.group(2)):
+            raw = m.group(3).strip()
+            if raw:
+                found |= {raw, _REFERENCE.sub(lambda r: unescape(r.group(0)), raw)}
+    return found
+
+
 def numbers(text: str) -> list[tuple[str, int, int]]:
     """The tokens of a comma and/or space separated list, with their offsets.
 
@@ -266,7 +291,11 @@ class Builder(ActionBuilder):
         if found.path is not None:
             return found.path
         what = "model" if kind == "model" else "motion library"
-        if found.escaped:
+        if found.too_long:
+            self.sink.error(codes.UNRESOLVED_RESOURCE, f"the {what} '{value[:60]}...' is not "
+                            "found: its file name is too long for the file system", span,
+                            hint="a file name has at most 255 bytes, a path 4095")
+        elif found.escaped:
             self.sink.error(codes.RESOURCE_ESCAPE,
                             f"the {what} '{value}' leaves the document folder and "
                             "every resource folder", span,
@@ -299,9 +328,19 @@ class Builder(ActionBuilder):
 
     def state_parameter(self, element: Any, decl: LibraryDecl | None,
                         bound: dict[tuple[str, str], Span], human: bool) -> StateParameter | None:
-        low, high, default = (float(element.get(k)) for k in ("min", "max", "default"))
         name = element.get("name")
         span = self.locate.element(element)
+        values = {k: _finite(element.get(k, "").strip()) for k in ("min", "max", "default")}
+        for key, value in values.items():
+            if value is None:  # 1e309 or 5000 digits read as infinity: no range at all
+                self.sink.error(codes.BAD_NUMBER, f"state parameter '{name}': {key}="
+                                f"'{element.get(key, '')[:40]}' is not a finite number",
+                                self.locate.attribute(element, key),
+                                hint="a state parameter's min, max and default are finite "
+                                "numbers (at most about 1.8e308)")
+        if None in values.values():
+            return None
+        low, high, default = (float(values[k] or 0.0) for k in ("min", "max", "default"))
         if not low <= default <= high:
             which = "min" if default < low else "max"
             self.sink.error(codes.MIN_DEFAULT_MAX,

@@ -31,7 +31,9 @@ import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.footage import Footage, check_finite, check_unit, find_flips, read_regular_file
+from mpmlc.library.gltf_shape import cycle_problem, shape_problem
 from mpmlc.motion import quat, sampling
+from mpmlc.paths import name_too_long
 
 MAX_BYTES = 512 * 1024 * 1024
 DENSE_HZ = 120.0
@@ -96,6 +98,8 @@ def _resolve_uri(path: Path, uri: str) -> bytes:
             raise GltfError("a data: URI whose base64 does not decode") from None
     if "://" in uri or uri.startswith(("/", "\\")):
         raise GltfError(f"buffer URI '{uri[:80]}' is not a relative file path (refused)")
+    if name_too_long(unquote(uri)):
+        raise GltfError(f"buffer URI '{uri[:80]}...': its file name is too long (refused)")
     folder = path.parent.resolve()
     target = (folder / unquote(uri)).resolve()
     if not target.is_relative_to(folder):
@@ -139,6 +143,9 @@ def _open(path: Path) -> GltfFile:
         raise GltfError("not a glTF: the JSON has no 'asset' object")
     if not str(raw["asset"].get("version", "")).startswith("2."):
         raise GltfError(f"glTF version {raw['asset'].get('version')!r}; only 2.x is read")
+    problem = shape_problem(raw)
+    if problem:
+        raise GltfError(problem)
     from mpmlc.library.gltf_json import fast_from_json
 
     doc = fast_from_json(raw)
@@ -166,7 +173,15 @@ def _open(path: Path) -> GltfFile:
             if c in parents or c == p:
                 raise GltfError(f"node {c} has two parents (the nodes are not a tree)")
             parents[c] = p
+    problem = cycle_problem(parents)
+    if problem:
+        raise GltfError(problem)
     return GltfFile(path, doc, buffers, parents)
+
+
+# the elements of one accessor (checked before any allocation); the keys of
+# a footage are far fewer (an hour at 240 fps is 864,000)
+MAX_COUNT = 2**22
 
 
 def read_accessor(gf: GltfFile, index: Any, what: str) -> np.ndarray:
@@ -179,13 +194,19 @@ def read_accessor(gf: GltfFile, index: Any, what: str) -> np.ndarray:
     dtype = _COMPONENTS.get(acc.componentType)
     width = _WIDTH.get(acc.type)
     count = acc.count
-    if dtype is None or width is None or not isinstance(count, int) or count < 0:
+    # a bool is an int in Python: "count": true is not a count
+    if dtype is None or width is None or not isinstance(count, int) or \
+            isinstance(count, bool) or count < 0:
         raise GltfError(f"{what}: accessor {index} has a bad componentType, type or count")
+    if count > MAX_COUNT:  # checked before anything is allocated
+        raise GltfError(f"{what}: accessor {index} has count {count}, above the limit of "
+                        f"{MAX_COUNT} elements")
     itemsize = np.dtype(dtype).itemsize
     element = itemsize * width
-    out = np.zeros((count, width), dtype=np.float64)
-    if acc.bufferView is not None:
+    if acc.bufferView is not None:  # its range is checked before the values are read
         out = _view_values(gf, acc, index, dtype, width, count, element, what)
+    else:
+        out = np.zeros((count, width), dtype=np.float64)
     if acc.sparse is not None:
         out = out.copy()
         _apply_sparse(gf, acc, index, out, dtype, width, what)

@@ -19,9 +19,15 @@ from mpmlc.library.footage import Footage
 from mpmlc.library.reader import read_library_decl
 from mpmlc.library.rules import run_rules
 from mpmlc.library.types import Library, LoadedLibrary, MotionData, Skeleton
+from mpmlc.paths import name_too_long
 
 
 def _refused(what: str, value: str, library: Path, span: Span, sink: Sink) -> None:
+    if name_too_long(value):
+        sink.error(codes.FOOTAGE_UNREADABLE, f"{what} '{value[:60]}...' is refused: its file "
+                   "name is too long for the file system", span,
+                   hint="a file name has at most 255 bytes, a path 4095")
+        return
     sink.error(codes.FOOTAGE_UNREADABLE,
                f"{what} '{value[:200]}' leaves the library's folder (refused)", span,
                hint=f"footage and skeleton paths are relative to the library file and stay "
@@ -30,7 +36,7 @@ def _refused(what: str, value: str, library: Path, span: Span, sink: Sink) -> No
 
 def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
     """The declaration, skeleton and footage (None only when the declaration is bad)."""
-    from mpmlc.library.bvh import bvh_footage, read_bvh
+    from mpmlc.library.bvh import bvh_footage, read_bvh, scale_fits
     from mpmlc.library.gltf_footage import gltf_footage, open_gltf
     from mpmlc.library.skeleton import read_skeleton
 
@@ -75,7 +81,8 @@ def read_footage(path: Path, sink: Sink) -> LoadedLibrary | None:
                 if key not in files:
                     files[key] = read_bvh(file, sink, sample.span, label)
                 bvh = files[key]
-                if bvh is not None:
+                if bvh is not None and scale_fits(bvh, sample.scale, sink,  # type: ignore[arg-type]
+                                                  sample.span, f"sample '{sample.name}'"):
                     footage = bvh_footage(bvh, sample.scale, label)  # type: ignore[arg-type]
             else:
                 if key not in files:

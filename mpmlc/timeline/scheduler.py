@@ -62,6 +62,11 @@ from mpmlc.timeline.verbs import finish, skip_cut, start_action
 
 STORM_LIMIT = 1000
 EVENT_BUDGET = 2_000_000
+# Work is bounded per simulated second too, so a hostile document fails in seconds of
+# wall time whatever --max-duration allows: a presentation does about 6 events and far
+# less than one perception firing per simulated second (samples, tests/bench).
+EVENTS_PER_SECOND, EVENT_ALLOWANCE = 200, 50_000
+FIRINGS_PER_SECOND = 2  # all perceptions together, after STORM_LIMIT firings
 Hints = dict[ActionKey, tuple[float, float]]  # aligned gestures' (sync point, begin time)
 
 
@@ -89,6 +94,7 @@ class Scheduler:
         self.active: list[TaskRun] = []
         self.dirty = False
         self.fired: dict[str, int] = {}
+        self.firings = 0  # of all perceptions together
         self.voice_free: dict[str, float] = {}
         self.stores = {e.name: StateStore(e) for e in document.entities}
         self.bodies: dict[str, Body] = {}
@@ -146,6 +152,14 @@ class Scheduler:
                                 f"({self.max_duration:g} s): something still happens at "
                                 f"{t:.3f} s", hint="raise --max-duration, or check for "
                                 "perceptions that keep restarting tasks")
+                self.failed = True
+                break
+            if EVENT_BUDGET - budget > EVENT_ALLOWANCE + EVENTS_PER_SECOND * t:
+                self.sink.error(codes.MAX_DURATION, f"the timeline does more than "
+                                f"{EVENTS_PER_SECOND} events per simulated second "
+                                f"({EVENT_BUDGET - budget} by {t:.3f} s); it does not come "
+                                "to an end", hint="check for perceptions that keep "
+                                "restarting tasks")
                 self.failed = True
                 break
             self.now = t
@@ -215,6 +229,15 @@ class Scheduler:
     def fire(self, name: str, t: float, source: str, entity: str = "") -> None:
         count = self.fired.get(name, 0) + 1
         self.fired[name] = count
+        self.firings += 1
+        if self.firings > STORM_LIMIT + FIRINGS_PER_SECOND * t:
+            self.sink.error(codes.PERCEPTION_STORM,
+                            f"perceptions fired {self.firings} times by {t:.3f} s, more "
+                            f"than {STORM_LIMIT} and {FIRINGS_PER_SECOND} a simulated "
+                            "second: a perception storm",
+                            hint="tasks that signal each other without end")
+            self.failed = True
+            return
         if count > STORM_LIMIT:
             self.sink.error(codes.PERCEPTION_STORM,
                             f"perception '{name}' fired more than {STORM_LIMIT} "
