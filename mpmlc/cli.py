@@ -215,9 +215,7 @@ def _timeline_options(event: tuple[tuple[str, float], ...], events_file: Path | 
     from mpmlc.timeline.options import TimelineOptions
 
     events = tuple(event) + read_events_file(events_file, sink)
-    # MPMLC_ESPEAK: the eSpeak NG library to load instead of libespeak-ng.so.1 (a path),
-    # or "none" to estimate speech timing (docs/speech.md)
-    library = os.environ.get("MPMLC_ESPEAK", "libespeak-ng.so.1")
+    library = os.environ.get("MPMLC_ESPEAK", "libespeak-ng.so.1")  # a path, or "none"
     return TimelineOptions(tuple(sorted(events, key=lambda e: e[1])), max_duration,
                            None if library.lower() == "none" else library)
 
@@ -255,9 +253,8 @@ def _timeline_flags(func: F) -> F:
 @click.option("--captions", type=click.Path(dir_okay=False, path_type=Path),
               help="Also write speak/write captions as WebVTT.")
 @click.option("--no-secondary", is_flag=True, help="Leave out breathing and swaying.")
-@click.option("--audio", type=click.Path(dir_okay=False, path_type=Path),
-              help="The WAV of the agents' speech (default: beside the glTF, "
-              "<output stem>.wav, when the document speaks).")
+@click.option("--audio", type=click.Path(dir_okay=False, path_type=Path), help="The WAV "
+              "of the speech (default: <output stem>.wav, when the document speaks).")
 @click.option("--no-audio", is_flag=True, help="Write no audio track.")
 @_report_options
 def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
@@ -295,8 +292,7 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
         if sink.has_errors:
             return
         options = BakeOptions(output, fps, tolerance, trace, captions, not no_secondary,
-                              timeline, strict=report.strict, audio=audio,
-                              no_audio=no_audio)
+                              timeline, report.strict, audio, no_audio)
         with _progress(report) as progress:
             run_bake(file, FrontOptions(tuple(resource_dirs)), options, sink, progress)
     _run(report, body)
