@@ -479,3 +479,57 @@ def schema(name: str) -> None:
         click.echo(f"mpmlc: the {name} schema is not shipped with this installation "
                    "(reinstall mpmlc)", err=True)
         sys.exit(3)
+
+
+@main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@_resource_option
+@_timeline_flags
+@click.option("--fps", type=click.FloatRange(min=1.0, max=240.0), default=30.0,
+              show_default=True, help="Frames per second of the baked animation.")
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="The address to listen on; anything else shows the preview to the network.")
+@click.option("--port", type=click.IntRange(min=0, max=65535), default=8765,
+              show_default=True, help="The port to listen on (0: any free port).")
+@click.option("--open", "open_browser", is_flag=True, help="Open the page in the browser.")
+def preview(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str, float], ...],
+            events_file: Path | None, max_duration: float, fps: float, host: str, port: int,
+            open_browser: bool) -> None:
+    """Serve a page that plays the bake, and re-bake it each time a file is saved."""
+    from mpmlc.preview import PreviewOptions, start_preview
+
+    sink = Sink()
+    events = _timeline_options(event, events_file, max_duration, sink).events
+    if sink.has_errors:
+        sys.exit(_emit(Report(), sink))
+    if host != "127.0.0.1":
+        click.echo(f"warning: --host {host} shows the preview, and the document, to other "
+                   "machines that can reach this address", err=True)
+    options = PreviewOptions(file, tuple(resource_dirs), events, max_duration, fps)
+    try:
+        server = start_preview(options, host, port)
+    except OSError as exc:
+        click.echo(f"mpmlc: cannot listen on {host}:{port}: {exc.strerror or exc}", err=True)
+        sys.exit(2)
+
+    def report(session: Any, outcome: Any) -> None:
+        click.echo(outcome.diagnostics_text, nl=False, err=True)
+        state = (f"bake {session.serial} in {outcome.seconds:.2f} s" if outcome.baked
+                 else "errors: the page keeps the last good bake")
+        click.echo(f"{file}: {state}", err=True)
+    server.session.on_outcome = report
+    shown_host = f"[{host}]" if ":" in host else host
+    url = f"http://{shown_host}:{server.port}/"
+    click.echo(f"mpmlc preview: {url} (Ctrl-C to stop)", err=True)
+    if open_browser:
+        import webbrowser
+
+        webbrowser.open(url)
+    _terminate_as_interrupt()
+    try:
+        server.serve_forever(poll_interval=0.2)
+    except KeyboardInterrupt:
+        click.echo("mpmlc: preview stopped", err=True)
+    finally:
+        server.server_close()
+        server.session.close()
