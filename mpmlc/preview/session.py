@@ -34,13 +34,14 @@ class Session:
         self.outcome: Outcome | None = None
         self.page_events: tuple[tuple[str, float], ...] = ()
         self._watched: frozenset[Path] = frozenset({options.document.resolve()})
-        self._workdir = tempfile.TemporaryDirectory(prefix="mpmlc-preview-")
+        self._workdir: tempfile.TemporaryDirectory[str] | None = None  # made by start()
         self.watcher = Watcher(self.request_bake, poll_seconds)
         self._worker = threading.Thread(target=self._run, name="mpmlc-preview-bake",
                                         daemon=True)
         self.on_outcome: Any = None  # cli.py's reporter: called with (session, outcome)
 
     def start(self) -> None:
+        self._workdir = tempfile.TemporaryDirectory(prefix="mpmlc-preview-")
         self.watcher.watch(self._watched)
         self.watcher.start()
         self._worker.start()
@@ -50,8 +51,10 @@ class Session:
             self._closed = True
             self._changed.notify_all()
         self.watcher.stop()
-        self._worker.join(timeout=10.0)
-        self._workdir.cleanup()
+        if self._worker.is_alive():
+            self._worker.join(timeout=10.0)
+        if self._workdir is not None:
+            self._workdir.cleanup()
 
     def request_bake(self) -> None:
         with self._changed:
@@ -84,7 +87,13 @@ class Session:
                 self._busy = True
                 events = self.page_events
             stamps = self.watcher.snapshot(self._watched)
-            outcome = rebake(self.options, events, Path(self._workdir.name))
+            try:
+                assert self._workdir is not None
+                outcome = rebake(self.options, events, Path(self._workdir.name))
+            except Exception as exc:  # noqa: BLE001 - a bug in mpmlc: report it, keep serving
+                outcome = Outcome(None, (), f"mpmlc: internal error ({type(exc).__name__}) "
+                                  "while baking; run `mpmlc bake --debug` for the traceback\n",
+                                  (), self._watched, 0.0)
             # keep watching what the last good bake read: a broken library still matters
             watched = outcome.watched if outcome.baked else outcome.watched | self._watched
             self.watcher.watch(watched, stamps)
