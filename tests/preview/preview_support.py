@@ -31,7 +31,7 @@ REQUIRED = os.environ.get("MPMLC_E2E_REQUIRED") == "1"
 CHROME_FLAGS = ("--headless=new", "--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader",
                 "--enable-unsafe-swiftshader", "--disable-gpu",
                 "--disable-background-networking", "--disable-component-update",
-                "--disable-sync", "--no-first-run", "--window-size=1280,800",
+                "--disable-sync", "--no-first-run", "--window-size=960,640",
                 "--autoplay-policy=no-user-gesture-required")
 
 

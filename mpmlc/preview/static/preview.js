@@ -27,11 +27,13 @@ camera.position.set(0, 1.3, 4);
 const controls = new OrbitControls(camera, renderer.domElement);
 controls.target.set(0, 1, 0);
 controls.update();
+controls.addEventListener('change', () => { play.dirty = true; });
 
 const play = {
   time: 0, playing: false, speed: 1, loop: true, duration: 0, framed: false,
   serial: 0, loading: 0, model: null, mixer: null, action: null, cues: [],
   pageEvents: [], perceptions: [], audioUrl: null, last: performance.now(),
+  dirty: true, shownTime: -1, // render only when something changed: idle costs nothing
 };
 const strip = new Strip($('strip'), (t) => seek(t));
 
@@ -99,6 +101,7 @@ async function loadBake(state) {
   }
   strip.setTrace(trace, play.pageEvents);
   if (!play.framed) frameModel(gltf.scene);
+  play.dirty = true;
   play.serial = serial;
   $('play').disabled = false;
   Object.assign(status.dataset, { serial, clipDuration: clip ? clip.duration : 0,
@@ -179,6 +182,7 @@ function onState(state) {
 function tick(now) {
   const dt = Math.min((now - play.last) / 1000, 0.25);
   play.last = now;
+  syncAudio();
   if (play.playing && play.duration) {
     play.time += dt * play.speed;
     if (play.time >= play.duration) {
@@ -191,19 +195,26 @@ function tick(now) {
       }
     }
   }
-  if (play.action) {
-    play.action.paused = false;
-    play.action.enabled = true;
-    play.action.time = Math.min(play.time, play.duration);
-    play.mixer.update(0);
-  }
-  syncAudio();
   const width = renderer.domElement.clientWidth;
   const height = renderer.domElement.clientHeight;
   if (renderer.domElement.width !== Math.floor(width * renderer.getPixelRatio())) {
     renderer.setSize(width, height, false);
     camera.aspect = width / Math.max(height, 1);
     camera.updateProjectionMatrix();
+    play.dirty = true;
+  }
+  if (play.dirty || play.time !== play.shownTime) draw();
+  requestAnimationFrame(tick);
+}
+
+function draw() {
+  play.dirty = false;
+  play.shownTime = play.time;
+  if (play.action) {
+    play.action.paused = false;
+    play.action.enabled = true;
+    play.action.time = Math.min(play.time, play.duration);
+    play.mixer.update(0);
   }
   renderer.render(scene, camera);
   strip.setTime(play.time);
@@ -211,7 +222,6 @@ function tick(now) {
   $('caption').textContent = activeCues(play.cues, play.time)
     .map((cue) => (cue.voice ? `${cue.voice}: ${cue.text}` : cue.text)).join('\n');
   status.dataset.time = play.time.toFixed(4);
-  requestAnimationFrame(tick);
 }
 
 function syncAudio() {
@@ -235,6 +245,7 @@ $('play').addEventListener('click', () => {
 $('speed').addEventListener('change', (e) => { play.speed = Number(e.target.value); });
 $('loop').addEventListener('change', (e) => { play.loop = e.target.checked; });
 $('clear-events').addEventListener('click', () => postEvents([]));
+window.addEventListener('resize', () => { play.dirty = true; });
 document.addEventListener('keydown', (e) => {
   if (e.code === 'Space' && e.target === document.body) {
     e.preventDefault();
