@@ -130,6 +130,9 @@ def test_plays_seeks_and_fires_a_perception(browser: Any, tmp_path: Path) -> Non
         assert float(status(browser, "time")) == pytest.approx(time, abs=1e-3)  # kept
         marks = browser.find_elements("css selector", "#strip .page-event")
         assert [m.text for m in marks] == ["user_waves"]
+        # no failed request, no script error, no content-security-policy violation
+        severe = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+        assert severe == []
 
 
 def test_a_save_on_disk_reaches_the_page(browser: Any, tmp_path: Path) -> None:
