@@ -19,7 +19,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 TARGET = ROOT / "docs" / "architecture.md"
 SAMPLE = ROOT / "docs" / "tutorial" / "01_hello.mpml"
-PACKAGES = ("diagnostics", "front", "library", "timeline", "motion", "bake", "inspect")
+PACKAGES = ("diagnostics", "front", "library", "timeline", "motion", "bake", "inspect",
+            "preview")
 FRAME_TIME = 1.0  # seconds: the frame whose pose is shown
 
 
@@ -365,6 +366,10 @@ before the tests; both must report nothing.
   segments; each segment's `evaluate(times)` calls into `motion`). The Shepard weights
   and blended phase boundaries of a motion are `MotionData.weights` and
   `MotionData.blended_boundaries` (`library/types.py`), used by the timeline and bake.
+- `mpmlc/preview/` is not a stage but a second caller of `pipeline.py` beside `cli.py`:
+  `mpmlc preview` bakes through `pipeline.bake` into a private folder, serves the bytes
+  and a three.js page (`preview/static/`, three.js vendored), and re-bakes on saves; it
+  prints nothing (cli.py reports each bake). See [preview.md](preview.md).
 
 ## Packages and modules
 

@@ -495,7 +495,7 @@ def schema(name: str) -> None:
 def preview(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str, float], ...],
             events_file: Path | None, max_duration: float, fps: float, host: str, port: int,
             open_browser: bool) -> None:
-    """Serve a page that plays the bake, and re-bake it each time a file is saved."""
+    """Play the bake in a local web page, re-baked each time a file is saved."""
     from mpmlc.preview import PreviewOptions, start_preview
 
     sink = Sink()

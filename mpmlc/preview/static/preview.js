@@ -107,6 +107,9 @@ async function loadBake(state) {
   Object.assign(status.dataset, { serial, clipDuration: clip ? clip.duration : 0,
     traceDuration: trace.duration, entities: trace.entities.join(' ') });
   showStatus(state);
+  // wall-clock ms once the new bake is drawn (tests/bench/bench_preview.py reads it):
+  // this callback runs after the frame loop's, which was queued first
+  requestAnimationFrame(() => { status.dataset.shownAt = Date.now(); });
 }
 
 function showStatus(state) {
