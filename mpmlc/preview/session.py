@@ -90,7 +90,7 @@ class Session:
             try:
                 assert self._workdir is not None
                 outcome = rebake(self.options, events, Path(self._workdir.name))
-            except Exception as exc:  # noqa: BLE001 - a bug in mpmlc: report it, keep serving
+            except Exception as exc:  # a bug in mpmlc: report it and keep serving
                 outcome = Outcome(None, (), f"mpmlc: internal error ({type(exc).__name__}) "
                                   "while baking; run `mpmlc bake --debug` for the traceback\n",
                                   (), self._watched, 0.0)

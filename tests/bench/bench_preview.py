@@ -60,7 +60,7 @@ def main() -> None:
                 save(document, text)
                 wait_for(lambda n=save_number + 1: status("serial") == str(n)
                          and status("shown-at"), timeout=30, what="the new bake")
-                wait_for(lambda: int(status("shown-at") or 0) / 1000 >= saved, timeout=5)
+                wait_for(lambda s=saved: int(status("shown-at") or 0) / 1000 >= s, timeout=5)
                 latencies.append(int(status("shown-at") or 0) / 1000 - saved)
                 bakes.append(server.session.state()["bakeSeconds"])
     latencies.sort()

@@ -82,7 +82,7 @@ def chromium() -> Iterator[Any]:
     profile = tempfile.mkdtemp(prefix="mpmlc-chromium-")
     options = webdriver.ChromeOptions()
     options.binary_location = str(CHROMIUM)
-    for flag in CHROME_FLAGS + (f"--user-data-dir={profile}",):
+    for flag in (*CHROME_FLAGS, f"--user-data-dir={profile}"):
         options.add_argument(flag)
     driver = webdriver.Chrome(options=options, service=Service(str(CHROMEDRIVER)))
     try:

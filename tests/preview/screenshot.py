@@ -13,8 +13,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from preview_support import CHROME_FLAGS, ROOT, SAMPLES, chromium, serving, wait_for  # noqa: E402
-from test_preview_browser import click_strip_at, status  # noqa: E402
+from preview_support import CHROME_FLAGS, ROOT, SAMPLES, chromium, serving, wait_for
+from test_preview_browser import click_strip_at, status
 
 OUTPUT = ROOT / "docs" / "images" / "preview" / "preview.png"
 

@@ -225,3 +225,24 @@ def test_cli_refuses_a_bad_event() -> None:
         [sys.executable, "-m", "mpmlc", "preview", str(SAMPLES / "interruption.mpml"),
          "--event", "user_waves"], check=False, capture_output=True, text=True, timeout=30)
     assert result.returncode == 2 and "NAME@SECONDS" in result.stderr
+
+
+def test_cli_says_when_the_port_is_taken() -> None:
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        result = subprocess.run(
+            [sys.executable, "-m", "mpmlc", "preview", str(SAMPLES / "interruption.mpml"),
+             "--port", str(port)], check=False, capture_output=True, text=True, timeout=30)
+    assert result.returncode == 2
+    assert result.stderr.startswith(f"mpmlc: cannot listen on 127.0.0.1:{port}: ")
+    assert "Traceback" not in result.stderr
+
+
+def test_head_of_the_event_stream_does_not_hang(server: PreviewServer) -> None:
+    status, headers, body = get(server.port, "/events", method="HEAD")
+    assert status == 200 and headers["Content-Type"].startswith("text/event-stream")
+    assert body == b""

@@ -99,3 +99,22 @@ def test_library_and_footage_changes_rebake(tmp_path: Path) -> None:
         after = served_trace(server.port, 3)
         same_timeline(after, simulate(document))
         assert after["duration"] > before["duration"]
+
+
+def test_a_document_broken_from_the_start(tmp_path: Path) -> None:
+    """No good bake yet: the state says why and no bake is served; the fix brings bake 1."""
+    document = copy_presentation("interruption.mpml", tmp_path)
+    good = document.read_text(encoding="utf-8")
+    save(document, good.replace("</Body>", "</Bodyy>"))
+    with serving(document) as server:
+        session = server.session
+        wait_for(lambda: session.version >= 1, what="the first (failed) bake")
+        state = json.loads(get(server.port, "/api/state")[2])
+        assert state["ok"] is False and state["serial"] == 0 and state["duration"] is None
+        assert state["diagnostics"][0]["code"].startswith("X1")
+        assert state["diagnostics"][0]["span"]["line"] == good.count("\n", 0,
+                                                                      good.index("</Body>")) + 1
+        assert get(server.port, "/bake/0/scene.glb")[0] == 404
+        save(document, good)
+        wait_for(lambda: session.serial == 1, what="the bake after the fix")
+        same_timeline(served_trace(server.port, 1), simulate(document))
