@@ -69,14 +69,17 @@ def rebake(options: PreviewOptions, page_events: tuple[tuple[str, float], ...],
     events = tuple(sorted(options.events + page_events, key=lambda e: e[1]))
     with tempfile.TemporaryDirectory(prefix="bake-", dir=workdir) as folder:
         out = Path(folder)
-        bake_options = BakeOptions(out / "scene.glb", options.fps, 0.0, out / "trace.json",
-                                   out / "captions.vtt", True,
-                                   TimelineOptions(events, options.max_duration))
+        bake_options = BakeOptions(output=out / "scene.glb", fps=options.fps,
+                                   trace=out / "trace.json", captions=out / "captions.vtt",
+                                   timeline=TimelineOptions(events, options.max_duration))
         timeline = bake(options.document, front, bake_options, sink)
         baked = None
         if timeline is not None and not sink.has_errors:
+            # a speech track, where the bake writes one by default: beside the glTF
+            audio = out / "scene.wav"
             baked = Baked((out / "scene.glb").read_bytes(), (out / "trace.json").read_bytes(),
-                          (out / "captions.vtt").read_bytes(), None, timeline.duration)
+                          (out / "captions.vtt").read_bytes(),
+                          audio.read_bytes() if audio.is_file() else None, timeline.duration)
     shown = sorted((d for d in sink.diagnostics if d.severity is not Severity.NOTE),
                    key=Diagnostic.sort_key)
     text = plain(render_text(shown, SourceCache(sink.redact)))

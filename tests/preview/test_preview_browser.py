@@ -171,3 +171,32 @@ def test_a_save_on_disk_reaches_the_page(browser: Any, tmp_path: Path) -> None:
         wait_for(lambda: not panel.is_displayed(), what="the diagnostics to go")
         assert json.loads(browser.execute_script(
             "return JSON.stringify(document.getElementById('status').dataset.ok)")) == "true"
+        playback(browser, expected["duration"])
+
+
+def playback(browser: Any, duration: float) -> None:
+    """Play advances the playhead, Pause holds it; at the end it wraps with loop on and
+    stops with loop off."""
+    import time
+
+    from selenium.webdriver.support.ui import Select
+
+    play = browser.find_element("id", "play")
+    Select(browser.find_element("id", "speed")).select_by_value("2")
+    click_strip_at(browser, 1.0, duration)
+    wait_for(lambda: abs(float(status(browser, "time")) - 1.0) < 0.05, what="seek to 1 s")
+    play.click()
+    wait_for(lambda: float(status(browser, "time")) > 1.3, what="playback to advance")
+    play.click()
+    held = float(status(browser, "time"))
+    time.sleep(0.3)
+    assert float(status(browser, "time")) == held and play.text == "Play"
+    click_strip_at(browser, duration - 0.2, duration)
+    play.click()  # loop is on: past the end, back to the start
+    wait_for(lambda: float(status(browser, "time")) < 1.0, what="the loop to wrap")
+    play.click()
+    browser.find_element("id", "loop").click()
+    click_strip_at(browser, duration - 0.2, duration)
+    play.click()
+    wait_for(lambda: play.text == "Play", what="playback to stop at the end")
+    assert float(status(browser, "time")) == pytest.approx(duration, abs=1e-3)
