@@ -104,7 +104,8 @@ async function loadBake(state) {
   play.dirty = true;
   play.serial = serial;
   $('play').disabled = false;
-  Object.assign(status.dataset, { serial, clipDuration: clip ? clip.duration : 0,
+  Object.assign(status.dataset, { serial, audio: Boolean(play.audioUrl),
+    clipDuration: clip ? clip.duration : 0,
     traceDuration: trace.duration, entities: trace.entities.join(' ') });
   showStatus(state);
   // wall-clock ms once the new bake is drawn (tests/bench/bench_preview.py reads it):
@@ -185,19 +186,22 @@ function onState(state) {
 function tick(now) {
   const dt = Math.min((now - play.last) / 1000, 0.25);
   play.last = now;
-  syncAudio();
   if (play.playing && play.duration) {
-    play.time += dt * play.speed;
+    if (audioLeads()) {
+      play.time = audio.currentTime; // what is heard leads: the animation follows it
+    } else {
+      play.time += dt * play.speed;
+    }
     if (play.time >= play.duration) {
       if (play.loop) {
-        play.time = 0;
-        if (audio.src) audio.currentTime = 0;
+        seek(0);
       } else {
         play.time = play.duration;
         setPlaying(false);
       }
     }
   }
+  syncAudio();
   const width = renderer.domElement.clientWidth;
   const height = renderer.domElement.clientHeight;
   if (renderer.domElement.width !== Math.floor(width * renderer.getPixelRatio())) {
@@ -227,13 +231,22 @@ function draw() {
   status.dataset.time = play.time.toFixed(4);
 }
 
+// While the speech track plays it is the clock (the animation follows what is heard);
+// before it can play, after its end and while paused, the page's own clock leads and the
+// audio is moved to it.
+function audioLeads() {
+  return Boolean(audio.src) && !audio.paused && !audio.seeking && !audio.ended
+    && audio.readyState >= 3 && play.time < audio.duration;
+}
+
 function syncAudio() {
-  // the animation's clock leads; the audio follows it within 80 ms
   if (!audio.src) return;
   audio.playbackRate = play.speed;
-  if (play.playing && audio.paused) audio.play().catch(() => {});
-  if (!play.playing && !audio.paused) audio.pause();
-  if (Math.abs(audio.currentTime - play.time) > 0.08) audio.currentTime = play.time;
+  const within = play.time < audio.duration;
+  if (play.playing && within && audio.paused) audio.play().catch(() => {});
+  if ((!play.playing || !within) && !audio.paused) audio.pause();
+  if (!audioLeads() && within && !audio.seeking
+      && Math.abs(audio.currentTime - play.time) > 0.05) audio.currentTime = play.time;
 }
 
 function setPlaying(on) {
