@@ -2,8 +2,9 @@
 
 One worker thread bakes; a save (from the watcher) or a perception button (from the page)
 only asks for a bake, so requests that arrive during a bake fold into one more bake.
-Every outcome bumps ``version`` and wakes the server-sent-event streams; only a good bake
-bumps ``serial`` and replaces the bytes the page plays.
+The start of a bake and its outcome bump ``version`` and wake the server-sent-event
+streams (so the page says "baking" as soon as a save is seen); every outcome bumps
+``outcomes``; only a good bake bumps ``serial`` and replaces the bytes the page plays.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ from __future__ import annotations
 import json
 import tempfile
 import threading
-import time
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +29,7 @@ class Session:
         self._closed = False
         self._busy = False
         self.version = 0
+        self.outcomes = 0
         self.serial = 0
         self.baked: Baked | None = None
         self.outcome: Outcome | None = None
@@ -85,6 +86,8 @@ class Session:
                     return
                 self._pending = False
                 self._busy = True
+                self.version += 1
+                self._changed.notify_all()
                 events = self.page_events
             stamps = self.watcher.snapshot(self._watched)
             try:
@@ -103,6 +106,7 @@ class Session:
                 if outcome.baked is not None:
                     self.baked = outcome.baked
                     self.serial += 1
+                self.outcomes += 1
                 self.version += 1
                 self._busy = False
                 self._changed.notify_all()
@@ -114,7 +118,7 @@ class Session:
         with self._changed:
             outcome, baked = self.outcome, self.baked
             state: dict[str, Any] = {
-                "version": self.version, "serial": self.serial,
+                "version": self.version, "outcomes": self.outcomes, "serial": self.serial,
                 "document": self.options.document.name,
                 "baking": self._pending or self._busy,
                 "ok": outcome is not None and outcome.baked is not None,
@@ -126,7 +130,6 @@ class Session:
                 "pageEvents": [list(e) for e in self.page_events],
                 "duration": baked.duration if baked else None,
                 "audio": bool(baked and baked.audio),
-                "time": time.time(),
             }
         return state
 

@@ -163,11 +163,11 @@ def test_the_current_bake_only(server: PreviewServer) -> None:
     ("application/json", b'{"events": [["x", 1]]}' + b" " * 70000, 400),
 ])
 def test_bad_posts(server: PreviewServer, content_type: str, body: bytes, status: int) -> None:
-    before = server.session.version
+    before = server.session.outcomes
     got = get(server.port, "/api/events", method="POST", body=body,
               headers={"Content-Type": content_type})[0]
     assert got == status
-    assert server.session.version == before and server.session.page_events == ()
+    assert server.session.outcomes == before and server.session.page_events == ()
 
 
 def test_state_lists_the_perceptions(server: PreviewServer) -> None:

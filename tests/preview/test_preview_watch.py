@@ -54,12 +54,12 @@ def test_edits_rebake_and_errors_keep_the_last_good_bake(tmp_path: Path) -> None
         assert 'yuki.gesture("show_size", 1.0)' not in actions
 
         # a broken save: a misspelt gesture
-        version = session.version
+        outcomes = session.outcomes
         line = next(n for n, text in enumerate(edited.splitlines(), 1)
                     if 'yuki.gesture("point")' in text)
         column = edited.splitlines()[line - 1].index('"point"') + 1
         save(document, edited.replace('yuki.gesture("point")', 'yuki.gesture("piont")'))
-        wait_for(lambda: session.version > version, what="the failed bake")
+        wait_for(lambda: session.outcomes > outcomes, what="the failed bake")
         state = json.loads(get(server.port, "/api/state")[2])
         assert state["ok"] is False and state["serial"] == 2
         errors = [d for d in state["diagnostics"] if d["severity"] == "error"]
@@ -108,7 +108,7 @@ def test_a_document_broken_from_the_start(tmp_path: Path) -> None:
     save(document, good.replace("</Body>", "</Bodyy>"))
     with serving(document) as server:
         session = server.session
-        wait_for(lambda: session.version >= 1, what="the first (failed) bake")
+        wait_for(lambda: session.outcomes >= 1, what="the first (failed) bake")
         state = json.loads(get(server.port, "/api/state")[2])
         assert state["ok"] is False and state["serial"] == 0 and state["duration"] is None
         assert state["diagnostics"][0]["code"].startswith("X1")

@@ -116,7 +116,7 @@ async function loadBake(state) {
 function showStatus(state) {
   status.dataset.version = state.version;
   status.dataset.ok = state.ok;
-  status.dataset.state = state.ok ? 'ok' : state.version ? 'error' : 'loading';
+  status.dataset.state = state.ok ? 'ok' : state.outcomes ? 'error' : 'loading';
   if (state.baking) status.textContent = 'baking…';
   else if (state.ok) status.textContent = `bake ${state.serial} in ${state.bakeSeconds} s`;
   else status.textContent = play.serial ? `errors: playing bake ${play.serial}` : 'errors';
