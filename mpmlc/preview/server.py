@@ -164,9 +164,8 @@ class PreviewHandler(BaseHTTPRequestHandler):
                    "no-cache")
 
     def _bake_file(self, serial: int, name: str) -> None:
-        session = self.server.session
-        baked = session.baked
-        if baked is None or serial != session.serial:
+        current, baked = self.server.session.current()
+        if baked is None or serial != current:
             return self._error(HTTPStatus.NOT_FOUND)
         body = {"scene.glb": baked.glb, "trace.json": baked.trace,
                 "captions.vtt": baked.captions, "audio.wav": baked.audio}[name]

@@ -74,6 +74,11 @@ class Session:
             self._changed.wait_for(lambda: self.version != seen or self._closed, timeout)
             return self.version
 
+    def current(self) -> tuple[int, Baked | None]:
+        """The serial and bytes of the last good bake, read together."""
+        with self._changed:
+            return self.serial, self.baked
+
     @property
     def closed(self) -> bool:
         return self._closed
