@@ -58,7 +58,10 @@ class Outcome:
 def rebake(options: PreviewOptions, page_events: tuple[tuple[str, float], ...],
            workdir: Path) -> Outcome:
     """Bake the document with the command line's and the page's outside events."""
-    from mpmlc.pipeline import BakeOptions, FrontOptions, TimelineOptions, bake, validate
+    from mpmlc.bake.options import BakeOptions
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import bake, validate
+    from mpmlc.timeline.options import TimelineOptions
 
     started = time.perf_counter()
     sink = Sink()

@@ -19,7 +19,7 @@ from preview_support import chromium, copy_presentation, serving, wait_for
 from test_preview_browser import click_strip_at, status, wait_serial
 from test_preview_server import get
 
-from mpmlc.pipeline import BakeOptions
+from mpmlc.bake.options import BakeOptions
 
 if "audio" not in {f.name for f in fields(BakeOptions)}:
     pytest.skip("this mpmlc bakes no speech track (bake --audio, issue 14)",
