@@ -21,6 +21,8 @@ from test_preview_server import get
 
 from mpmlc.bake.options import BakeOptions
 
+pytestmark = pytest.mark.slow  # a real browser, whole bakes
+
 if "audio" not in {f.name for f in fields(BakeOptions)}:
     pytest.skip("this mpmlc bakes no speech track (bake --audio, issue 14)",
                 allow_module_level=True)

@@ -20,6 +20,8 @@ from test_preview_watch import simulate
 
 BACKGROUND = np.array([0x2B, 0x30, 0x40])
 
+pytestmark = pytest.mark.slow  # a real browser, whole bakes
+
 
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:

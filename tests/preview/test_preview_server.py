@@ -176,6 +176,7 @@ def test_state_lists_the_perceptions(server: PreviewServer) -> None:
     assert state["diagnostics"] == [] and state["duration"] == pytest.approx(11.407868)
 
 
+@pytest.mark.slow  # a real process
 def test_cli_serves_on_localhost_and_stops_on_sigterm(tmp_path: Path) -> None:
     before = set(Path(os.environ.get("TMPDIR", "/tmp")).glob("mpmlc-preview-*"))
     process = subprocess.Popen(
@@ -204,6 +205,7 @@ def test_cli_serves_on_localhost_and_stops_on_sigterm(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []  # nothing written beside the caller
 
 
+@pytest.mark.slow  # a real process
 def test_cli_warns_off_localhost() -> None:
     process = subprocess.Popen(
         [sys.executable, "-m", "mpmlc", "preview", str(SAMPLES / "minimal_published.mpml"),
@@ -220,6 +222,7 @@ def test_cli_warns_off_localhost() -> None:
         process.stderr.close()
 
 
+@pytest.mark.slow  # a real process
 def test_cli_refuses_a_bad_event() -> None:
     result = subprocess.run(
         [sys.executable, "-m", "mpmlc", "preview", str(SAMPLES / "interruption.mpml"),
@@ -227,6 +230,7 @@ def test_cli_refuses_a_bad_event() -> None:
     assert result.returncode == 2 and "NAME@SECONDS" in result.stderr
 
 
+@pytest.mark.slow  # a real process
 def test_cli_says_when_the_port_is_taken() -> None:
     import socket
 

@@ -11,8 +11,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import pytest
 from preview_support import copy_presentation, save, serving, wait_for
 from test_preview_server import get
+
+pytestmark = pytest.mark.slow  # whole bakes, one per save
 
 
 def simulate(path: Path, *options: str) -> dict[str, Any]:
