@@ -99,14 +99,20 @@ def rebake(options: PreviewOptions, page_events: tuple[tuple[str, float], ...],
 
 def watched_files(timeline: Timeline) -> set[Path]:
     """Every file a bake of this timeline read besides the document: models, libraries,
-    their skeletons and footage (resolved as the library loader resolves them)."""
-    from mpmlc.library.load import resolve
+    their skeletons, rest-pose and footage files (resolved as the library loader does),
+    and each model's bone map beside it (watched even while absent: adding one matters)."""
+    from mpmlc.library.bonemap import sidecar_path
+    from mpmlc.library.fitting import resolve
 
     files: set[Path] = set()
     for track in timeline.tracks:
         entity, decl = track.entity, track.library.decl
-        files.update(p for p in (entity.model_path, entity.library_path, decl.path)
-                     if p is not None)
+        models = [p for p in (entity.model_path, track.library.skeleton.source)
+                  if p is not None]
+        files.update(models + [sidecar_path(m) for m in models])
+        files.update(p for p in (entity.library_path, decl.path) if p is not None)
         names = [decl.skeleton] + [s.footage for m in decl.motions for s in m.samples]
+        if decl.rest_pose is not None and decl.rest_pose.footage:
+            names.append(decl.rest_pose.footage)
         files.update(p for p in (resolve(decl.path, n) for n in names) if p is not None)
     return {p.resolve() for p in files}

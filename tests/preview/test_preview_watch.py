@@ -121,3 +121,24 @@ def test_a_document_broken_from_the_start(tmp_path: Path) -> None:
         save(document, good)
         wait_for(lambda: session.serial == 1, what="the bake after the fix")
         same_timeline(served_trace(server.port, 1), simulate(document))
+
+
+def test_an_own_characters_model_and_bone_map_rebake(tmp_path: Path) -> None:
+    """rigged_figure.mpml: the Khronos RiggedFigure plays the girl's gestures through its
+    bone map, RiggedFigure.bones.xml; saving either file re-bakes."""
+    import shutil
+
+    from preview_support import SAMPLES
+
+    shutil.copytree(SAMPLES / "RiggedFigure", tmp_path / "RiggedFigure")
+    document = tmp_path / "rigged_figure.mpml"
+    shutil.copy(SAMPLES / "rigged_figure.mpml", document)
+    model = tmp_path / "RiggedFigure" / "RiggedFigure.gltf"
+    bones = tmp_path / "RiggedFigure" / "RiggedFigure.bones.xml"
+    with serving(document) as server:
+        session = server.session
+        wait_for(lambda: session.serial == 1, what="the first bake")
+        for serial, changed in enumerate((model, bones), 2):
+            save(changed, changed.read_text(encoding="utf-8") + "\n")
+            wait_for(lambda s=serial: session.serial == s, what=f"the bake after {changed}")
+        same_timeline(served_trace(server.port, 3), simulate(document))
