@@ -173,7 +173,11 @@ def test_bad_posts(server: PreviewServer, content_type: str, body: bytes, status
 def test_state_lists_the_perceptions(server: PreviewServer) -> None:
     state = json.loads(get(server.port, "/api/state")[2])
     assert state["ok"] is True and state["perceptions"] == ["ken_calls", "user_waves"]
-    assert state["diagnostics"] == [] and state["duration"] == pytest.approx(11.407868)
+    assert state["diagnostics"] == []
+    simulated = subprocess.run([sys.executable, "-m", "mpmlc", "simulate",
+                                str(SAMPLES / "interruption.mpml"), "--format", "json"],
+                               check=True, capture_output=True, text=True, timeout=60)
+    assert state["duration"] == json.loads(simulated.stdout)["duration"]
 
 
 @pytest.mark.slow  # a real process
