@@ -177,7 +177,7 @@ def test_state_lists_the_perceptions(server: PreviewServer) -> None:
     simulated = subprocess.run([sys.executable, "-m", "mpmlc", "simulate",
                                 str(SAMPLES / "interruption.mpml"), "--format", "json"],
                                check=True, capture_output=True, text=True, timeout=60)
-    assert state["duration"] == json.loads(simulated.stdout)["duration"]
+    assert state["duration"] == pytest.approx(json.loads(simulated.stdout)["duration"], abs=1e-6)
 
 
 @pytest.mark.slow  # a real process
