@@ -18,6 +18,7 @@ from mpmlc.diagnostics import Diagnostic, Severity, Sink
 from mpmlc.diagnostics.render import SourceCache, plain, render_json, render_text
 
 if TYPE_CHECKING:
+    from mpmlc.pipeline import LoadLibrary
     from mpmlc.timeline.types import Timeline
 
 
@@ -56,8 +57,10 @@ class Outcome:
 
 
 def rebake(options: PreviewOptions, page_events: tuple[tuple[str, float], ...],
-           workdir: Path) -> Outcome:
-    """Bake the document with the command line's and the page's outside events."""
+           workdir: Path, load: LoadLibrary | None = None) -> Outcome:
+    """Bake the document with the command line's and the page's outside events.
+    ``load`` reads a library (default: afresh; the session passes one cache that keeps a
+    library while its files are unchanged, most of a small bake's time)."""
     from mpmlc.bake.options import BakeOptions
     from mpmlc.front.options import FrontOptions
     from mpmlc.pipeline import bake, validate
@@ -75,7 +78,7 @@ def rebake(options: PreviewOptions, page_events: tuple[tuple[str, float], ...],
         bake_options = BakeOptions(output=out / "scene.glb", fps=options.fps,
                                    trace=out / "trace.json", captions=out / "captions.vtt",
                                    timeline=TimelineOptions(events, options.max_duration))
-        timeline = bake(options.document, front, bake_options, sink)
+        timeline = bake(options.document, front, bake_options, sink, load=load)
         baked = None
         if timeline is not None and not sink.has_errors:
             # a speech track, where the bake writes one by default: beside the glTF

@@ -37,6 +37,9 @@ class Session:
         self._watched: frozenset[Path] = frozenset({options.document.resolve()})
         self._workdir: tempfile.TemporaryDirectory[str] | None = None  # made by start()
         self.watcher = Watcher(self.request_bake, poll_seconds)
+        from mpmlc.batch import LibraryCache
+
+        self._libraries = LibraryCache()  # one load while its files are unchanged
         self._worker = threading.Thread(target=self._run, name="mpmlc-preview-bake",
                                         daemon=True)
         self.on_outcome: Any = None  # cli.py's reporter: called with (session, outcome)
@@ -97,7 +100,8 @@ class Session:
             stamps = self.watcher.snapshot(self._watched)
             try:
                 assert self._workdir is not None
-                outcome = rebake(self.options, events, Path(self._workdir.name))
+                outcome = rebake(self.options, events, Path(self._workdir.name),
+                                 self._libraries)
             except Exception as exc:  # a bug in mpmlc: report it and keep serving
                 outcome = Outcome(None, (), f"mpmlc: internal error ({type(exc).__name__}) "
                                   "while baking; run `mpmlc bake --debug` for the traceback\n",
