@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGET = ROOT / "docs" / "architecture.md"
 SAMPLE = ROOT / "docs" / "tutorial" / "01_hello.mpml"
 PACKAGES = ("diagnostics", "front", "library", "speech", "timeline", "motion", "bake",
-            "inspect")
+            "inspect", "preview")
 FRAME_TIME = 1.0  # seconds: the frame whose pose is shown
 
 
@@ -374,6 +374,10 @@ before the tests; both must report nothing.
   (`estimate.py`), the mixer of the audio track (`mixer.py`) and the visemes
   (`visemes.py`). The scheduler asks it how long a `speak` lasts; the bake mixes the audio
   and moves the mouths (`bake/audio.py`, `bake/mouth.py`). docs/speech.md describes it.
+- `mpmlc/preview/` is not a stage but a second caller of `pipeline.py` beside `cli.py`:
+  `mpmlc preview` bakes through `pipeline.bake` into a private folder, serves the bytes
+  and a three.js page (`preview/static/`, three.js vendored), and re-bakes on saves; it
+  prints nothing (cli.py reports each bake). See [preview.md](preview.md).
 
 ## Packages and modules
 

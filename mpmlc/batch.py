@@ -282,3 +282,16 @@ def failure_line(outcome: Outcome) -> str:
     where = f":{span.line}:{span.column}" if span is not None and span.line else ""
     return (f"{outcome.path}{where}: {first.severity.value}[{first.code}]: "
             f"{mask(first.message, outcome.secrets)} [{counts}]")
+
+
+def crash_messages(outcomes: Sequence[Outcome], debug: bool) -> list[str]:
+    """What to print for each document mpmlc itself failed on (exit 3): which, and the
+    traceback with --debug."""
+    messages = []
+    for outcome in outcomes:
+        if outcome.status == 3:
+            if debug and outcome.crash:
+                messages.append(outcome.crash)
+            messages.append(f"mpmlc: internal error on {outcome.path}; run again with --debug "
+                            "to see the traceback\n")
+    return messages

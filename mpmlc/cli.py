@@ -6,13 +6,13 @@ error (one line, and `--debug` for the traceback).
 
 from __future__ import annotations
 
-import os
+import contextlib
 import signal
 import sys
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any, NoReturn, TypeVar, overload
+from typing import Any, NoReturn, TypeVar
 
 import click
 
@@ -34,20 +34,19 @@ _STYLES = {"error": "bold red", "warning": "bold yellow", "note": "bold cyan",
            "location": "bold", "gutter": "blue", "hint": "bold green"}
 
 
-@overload
-def _report_options(func: F) -> F: ...
-@overload
-def _report_options(func: None = None, *, format_help: str = ...,
-                    formats: tuple[str, ...] = ...) -> Callable[[F], F]: ...
-def _report_options(func: F | None = None, *,
-                    format_help: str = "How to print diagnostics.",
-                    formats: tuple[str, ...] = ("text", "json", "sarif")) -> Any:
-    """The options every checking command shares (cli.md, 'Common options').
+def _report_options(*, format_help: str = "How to print diagnostics.",
+                    formats: tuple[str, ...] = ("text", "json", "sarif")) -> Callable[[F], F]:
+    """The options every checking command shares (cli.md, 'Common options'), with a
+    command-specific `--format` help where given."""
+    def decorate(func: F) -> F:
+        for option in reversed(_report_option_list(format_help, formats)):
+            func = option(func)
+        return func
+    return decorate
 
-    Used bare (`@_report_options`) or with a command-specific `--format` help."""
-    if func is None:
-        return lambda f: _report_options(f, format_help=format_help, formats=formats)
-    options = [
+
+def _report_option_list(format_help: str, formats: tuple[str, ...]) -> list[Any]:
+    return [
         click.option("--format", "fmt", type=click.Choice(list(formats)),
                      default="text", show_default=True, help=format_help),
         click.option("--strict", is_flag=True, help="Treat warnings as errors (exit 1)."),
@@ -60,9 +59,6 @@ def _report_options(func: F | None = None, *,
                      help="Plain text output (NO_COLOR is honoured too)."),
         click.option("--debug", is_flag=True, help="Show internal tracebacks."),
     ]
-    for option in reversed(options):
-        func = option(func)
-    return func
 
 
 def _complete_mpml(ctx: click.Context, param: click.Parameter, incomplete: str) -> list[Any]:
@@ -92,13 +88,11 @@ def _jobs_option(func: F) -> F:
 
 def _report_crashes(outcomes: Sequence[Any], report: Report) -> None:
     """A bug in mpmlc on one document of many: say which, and exit 3 after the rest."""
-    crashed = [o for o in outcomes if o.status == 3]
-    for outcome in crashed:
-        if report.debug and outcome.crash:
-            click.echo(outcome.crash, err=True, nl=False)
-        click.echo(f"mpmlc: internal error on {outcome.path}; run again with --debug to see "
-                   "the traceback", err=True)
-    if crashed:
+    from mpmlc.batch import crash_messages
+
+    messages = crash_messages(outcomes, report.debug)
+    click.echo("".join(messages), err=True, nl=False)
+    if messages:
         sys.exit(3)
 
 
@@ -118,10 +112,8 @@ def _emit(report: Report, sink: Sink) -> int:
 
             console = Console(stderr=True, highlight=False, soft_wrap=True)
             for block in blocks:
-                text = Text()
-                for chunk, style in block:
-                    text.append(chunk, style=_STYLES.get(style, ""))
-                console.print(text, end="")
+                console.print(Text.assemble(*((chunk, _STYLES.get(style, ""))
+                                              for chunk, style in block)), end="")
         else:
             click.echo(plain(blocks), nl=False, err=True)
         if not report.quiet and shown:  # notes hidden without -v: nothing to sum up
@@ -177,7 +169,7 @@ def main() -> None:
 @click.option("--fix-typography", is_flag=True,
               help="Rewrite typographic quotes and dashes to ASCII in place (atomically).")
 @_jobs_option
-@_report_options
+@_report_options()
 def validate(files: tuple[Path, ...], resource_dirs: tuple[Path, ...], fix_typography: bool,
              jobs: int | None, **common: Any) -> None:
     """Check MPML3D documents: XML, schema, names, calls, bindings, resources."""
@@ -200,24 +192,17 @@ def _event_option(ctx: click.Context, param: click.Parameter,
                   values: tuple[str, ...]) -> tuple[tuple[str, float], ...]:
     from mpmlc.timeline.events import parse_event
 
-    events = []
-    for value in values:
-        parsed = parse_event(value)
-        if parsed is None:
-            raise click.BadParameter(f"{value!r} is not NAME@SECONDS (seconds >= 0)")
-        events.append(parsed)
-    return tuple(events)
+    bad = [value for value in values if parse_event(value) is None]
+    if bad:
+        raise click.BadParameter(f"{bad[0]!r} is not NAME@SECONDS (seconds >= 0)")
+    return tuple(e for e in map(parse_event, values) if e is not None)
 
 
 def _timeline_options(event: tuple[tuple[str, float], ...], events_file: Path | None,
                       max_duration: float, sink: Sink) -> Any:
-    from mpmlc.timeline.events import read_events_file
-    from mpmlc.timeline.options import TimelineOptions
+    from mpmlc.timeline.events import timeline_options
 
-    events = tuple(event) + read_events_file(events_file, sink)
-    library = os.environ.get("MPMLC_ESPEAK", "libespeak-ng.so.1")  # a path, or "none"
-    return TimelineOptions(tuple(sorted(events, key=lambda e: e[1])), max_duration,
-                           None if library.lower() == "none" else library)
+    return timeline_options(event, events_file, max_duration, sink)
 
 
 def _timeline_flags(func: F) -> F:
@@ -256,7 +241,7 @@ def _timeline_flags(func: F) -> F:
 @click.option("--audio", type=click.Path(dir_okay=False, path_type=Path), help="The WAV "
               "of the speech (default: <output stem>.wav, when the document speaks).")
 @click.option("--no-audio", is_flag=True, help="Write no audio track.")
-@_report_options
+@_report_options()
 def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
          jobs: int | None, resource_dirs: tuple[Path, ...],
          event: tuple[tuple[str, float], ...], events_file: Path | None, max_duration: float,
@@ -284,7 +269,12 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
     if audio is not None and audio.suffix.lower() != ".wav":
         raise click.BadParameter(f"'{audio}' must end in .wav", param_hint="--audio")
     file = files[0]
-    _check_output_paths(file, (("-o", output), ("--trace", trace), ("--captions", captions)))
+    from mpmlc.paths import output_collision
+
+    problem = output_collision(file, (("-o", output), ("--trace", trace),
+                                      ("--captions", captions)))
+    if problem is not None:  # exit 2 before anything is read or written
+        raise click.UsageError(problem)
 
     def body(sink: Sink) -> None:
         _terminate_as_interrupt()  # inside _run, so a signal right after it is handled
@@ -330,36 +320,17 @@ def _bake_many(files: tuple[Path, ...], output: Path | None, out_dir: Path | Non
     _run(report, body)
 
 
-def _check_output_paths(document: Path, outputs: Sequence[tuple[str, Path | None]]) -> None:
-    """Two outputs on one path, or an output on the input document, is a usage error
-    (exit 2), found before anything is read or written: the last one written would win."""
-    from mpmlc.paths import output_collision
-
-    problem = output_collision(document, outputs)
-    if problem is not None:
-        raise click.UsageError(problem)
-
-
-class _progress:
+@contextlib.contextmanager
+def _progress(report: Report) -> Iterator[Callable[[float], None] | None]:
     """A rich progress bar on a TTY (and not in --quiet); otherwise nothing."""
+    if not sys.stderr.isatty() or report.quiet or report.format != "text":
+        yield None
+        return
+    from rich.progress import Progress
 
-    def __init__(self, report: Report) -> None:
-        self.enabled = sys.stderr.isatty() and not report.quiet and report.format == "text"
-        self._bar: Any = None
-
-    def __enter__(self) -> Callable[[float], None] | None:
-        if not self.enabled:
-            return None
-        from rich.progress import Progress
-
-        self._bar = Progress(transient=True)
-        self._bar.start()
-        task = self._bar.add_task("baking", total=1.0)
-        return lambda fraction: self._bar.update(task, completed=fraction)
-
-    def __exit__(self, *exc: object) -> None:
-        if self._bar is not None:
-            self._bar.stop()
+    with Progress(transient=True) as bar:
+        task = bar.add_task("baking", total=1.0)
+        yield lambda fraction: bar.update(task, completed=fraction)
 
 
 @main.command()
@@ -426,7 +397,7 @@ def _print_timeline(timeline: Any, report: Report, secrets: frozenset[str]) -> N
 
 @main.command(name="lint-phases")
 @click.argument("libraries", nargs=-1, required=True, type=click.Path(path_type=Path))
-@_report_options
+@_report_options()
 def lint_phases(libraries: tuple[Path, ...], **common: Any) -> None:
     """Check motion libraries: phases, boundaries, samples, footage (library.md)."""
     from mpmlc.pipeline import lint
@@ -437,7 +408,7 @@ def lint_phases(libraries: tuple[Path, ...], **common: Any) -> None:
 
 @main.command()
 @click.argument("library", metavar="LIB")
-@_report_options
+@_report_options()
 def describe(library: str, **common: Any) -> None:
     """List a motion library's gestures: adverbs, phases, flags, durations (gestures.md).
 
@@ -498,3 +469,31 @@ def schema(name: str) -> None:
         click.echo(f"mpmlc: the {name} schema is not shipped with this installation "
                    "(reinstall mpmlc)", err=True)
         sys.exit(3)
+
+
+@main.command()
+@click.argument("file", type=click.Path(path_type=Path))
+@_resource_option
+@_timeline_flags
+@click.option("--fps", type=click.FloatRange(min=1.0, max=240.0), default=30.0,
+              show_default=True, help="Frames per second of the baked animation.")
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="The address to listen on; anything else shows the preview to the network.")
+@click.option("--port", type=click.IntRange(min=0, max=65535), default=8765,
+              show_default=True, help="The port to listen on (0: any free port).")
+@click.option("--open", "open_browser", is_flag=True, help="Open the page in the browser.")
+def preview(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str, float], ...],
+            events_file: Path | None, max_duration: float, fps: float, host: str, port: int,
+            open_browser: bool) -> None:
+    """Play the bake in a local web page, re-baked each time a file is saved."""
+    from mpmlc.preview import PreviewOptions
+    from mpmlc.preview.run import serve
+
+    sink = Sink()
+    events = _timeline_options(event, events_file, max_duration, sink).events
+    if sink.has_errors:
+        sys.exit(_emit(Report(), sink))
+    options = PreviewOptions(file, tuple(resource_dirs), events, max_duration, fps)
+    _terminate_as_interrupt()
+    sys.exit(serve(options, host, port, open_browser, lambda text: click.echo(text, err=True,
+                                                                               nl=False)))

@@ -4,10 +4,15 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.diagnostics.lines import split_lines
+
+if TYPE_CHECKING:
+    from mpmlc.timeline.options import TimelineOptions
 
 
 def parse_event(text: str) -> tuple[str, float] | None:
@@ -51,3 +56,15 @@ def read_events_file(path: Path | None, sink: Sink) -> tuple[tuple[str, float], 
         else:
             events.append(parsed)
     return tuple(events)
+
+
+def timeline_options(event: tuple[tuple[str, float], ...], events_file: Path | None,
+                     max_duration: float, sink: Sink) -> TimelineOptions:
+    """The command line's events (--event, then --events FILE, sorted by time), the
+    duration limit and the eSpeak NG library (MPMLC_ESPEAK: a path, or "none")."""
+    from mpmlc.timeline.options import TimelineOptions
+
+    events = tuple(event) + read_events_file(events_file, sink)
+    library = os.environ.get("MPMLC_ESPEAK", "libespeak-ng.so.1")
+    return TimelineOptions(tuple(sorted(events, key=lambda e: e[1])), max_duration,
+                           None if library.lower() == "none" else library)
