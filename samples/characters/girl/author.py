@@ -36,6 +36,7 @@ for writing).
 
 from __future__ import annotations
 
+import itertools
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -256,7 +257,7 @@ def _rest_arm(side: str, s: float) -> dict[str, np.ndarray]:
     d2 = unit([0.20 * s, -1.0, 0.20])
     E = S + L_UPPER * d1
     H = E + L_LOWER * d2
-    return {"hand": H, "pole": d1, "fdir": unit(d2 + [0.03 * s, 0, 0.04]),
+    return {"hand": H, "pole": d1, "fdir": unit(d2 + np.array([0.03 * s, 0, 0.04])),
             "palm": unit([-s, 0.0, -0.35]), "curl": np.array([0.15, 0.18, 0.22, 0.27, 0.32]),
             "sh": np.zeros(2)}
 
@@ -428,7 +429,7 @@ def hand_contact(W, P) -> float:
                     (P[f"{other}Hand"], palm_end, 0.024)]
         for f in FINGERS:
             chain = [P[f"{other}{f}{seg}"] for seg in SEGMENTS] + [tip(W, P, other, f)]
-            capsules += [(a, b, 0.011) for a, b in zip(chain, chain[1:])]
+            capsules += [(a, b, 0.011) for a, b in itertools.pairwise(chain)]
         for p, r in arm_points(W, P, side)[4:]:  # the palm point, finger joints and tips
             for a, b, rad in capsules:
                 worst = max(worst, rad + r - point_segment_distance(p, a, b))
@@ -534,8 +535,8 @@ def beat_samples() -> list[Sample]:
             top = np.array([-0.21, 1.11 + amp * 0.55, 0.31])
             bottom = np.array([-0.19, 1.11 - amp * 0.45, 0.33 + 0.03 * v])
             mid = np.array([-0.205, 1.11 + amp * 0.15, 0.31])
-            common = dict(pole_right=(-1.0, -0.9, -0.2), palm_right=(0.55, -0.75, 0.1),
-                          curl_right=(0.35, 0.35, 0.45, 0.55, 0.6), sh_right=(0.03, 0.05))
+            common = {"pole_right": (-1.0, -0.9, -0.2), "palm_right": (0.55, -0.75, 0.1),
+                          "curl_right": (0.35, 0.35, 0.45, 0.55, 0.6), "sh_right": (0.03, 0.05)}
             # the head nods with the stroke and the trunk leans into it (less when the
             # stroke is quicker: the head stays under 2 rad/s, LP060); the free arm
             # follows a little
@@ -726,7 +727,7 @@ def smootherstep(u: float) -> float:
 
 
 def key_times(keys_t: list[float], end: float) -> np.ndarray:
-    n = int(round(end * FPS))
+    n = round(end * FPS)
     t = list(np.linspace(0.0, end, n + 1))
     for k in keys_t:
         t += [k - 1 / 60, k - 1 / 120, k, k + 1 / 120, k + 1 / 60]
@@ -786,7 +787,7 @@ def continuous(qs: np.ndarray) -> np.ndarray:
 
 def sample_clip(m: Motion, s: Sample) -> Clip:
     if s.loop_fn is not None:
-        n = int(round(s.duration * FPS))
+        n = round(s.duration * FPS)
         times = np.linspace(0.0, s.duration, n + 1)
         rot = {j: [] for j in m.joints}
         for k, t in enumerate(times):

@@ -104,7 +104,8 @@ def main() -> None:
 def blender_main() -> None:
     import math
 
-    spec = json.load(open(sys.argv[sys.argv.index("--") + 1]))
+    with open(sys.argv[sys.argv.index("--") + 1]) as handle:
+        spec = json.load(handle)
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     sc.render.fps = 30
@@ -153,7 +154,7 @@ def blender_main() -> None:
             ad.action = act
             f0, f1 = act.frame_range
             fr = f0 + job["time"] / job["duration"] * (f1 - f0)
-            sc.frame_set(int(math.floor(fr)), subframe=fr - math.floor(fr))
+            sc.frame_set(math.floor(fr), subframe=fr - math.floor(fr))
         for view, (loc, rot) in views.items():
             cam.location, cam.rotation_euler = loc, rot
             if view == "front":
