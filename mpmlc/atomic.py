@@ -56,6 +56,14 @@ def _signals_deferred() -> Iterator[None]:
         mask(signal.SIG_SETMASK, old)
 
 
+def terminate_as_interrupt() -> None:
+    """SIGTERM unwinds like Ctrl-C, so atomic writers remove their temporary files (the
+    CLI installs this before it bakes or serves)."""
+    def handler(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, handler)
+
+
 def write_all(files: list[tuple[Path, bytes]], keep_mode: bool = False) -> None:
     """Write every ``(path, data)`` atomically; raises OSError with nothing left behind.
 

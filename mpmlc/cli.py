@@ -7,7 +7,6 @@ error (one line, and `--debug` for the traceback).
 from __future__ import annotations
 
 import contextlib
-import signal
 import sys
 import traceback
 from collections.abc import Callable, Iterator, Sequence
@@ -17,6 +16,7 @@ from typing import Any, NoReturn, TypeVar
 import click
 
 from mpmlc import __version__
+from mpmlc.atomic import terminate_as_interrupt as _terminate_as_interrupt
 from mpmlc.diagnostics import Diagnostic, Sink
 from mpmlc.diagnostics.render import (
     SourceCache,
@@ -144,13 +144,6 @@ def _run(report: Report, body: Callable[[Sink], None]) -> NoReturn:
     sys.exit(_emit(report, sink))
 
 
-def _terminate_as_interrupt() -> None:
-    """SIGTERM unwinds like Ctrl-C, so atomic writers remove their temporary files."""
-    def handler(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, handler)
-
-
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="mpmlc")
 def main() -> None:
@@ -221,7 +214,9 @@ def _timeline_flags(func: F) -> F:
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path),
                 shell_complete=_complete_mpml)
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
-              help="The glTF to write: .glb (binary) or .gltf (embedded buffer); one FILE.")
+              help="What to write, by its suffix: .glb (binary glTF), .gltf (embedded "
+                   "buffer) or .vrma (VRM Animation of one agent); one FILE.")
+@click.option("--entity", metavar="NAME", help="Bake this agent only (a .vrma holds one).")
 @click.option("--out-dir", type=click.Path(file_okay=False, path_type=Path),
               help="Bake every FILE into DIR/NAME.glb (made if missing); one line per "
                    "failure, exit status the worst.")
@@ -242,8 +237,8 @@ def _timeline_flags(func: F) -> F:
               "of the speech (default: <output stem>.wav, when the document speaks).")
 @click.option("--no-audio", is_flag=True, help="Write no audio track.")
 @_report_options()
-def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
-         jobs: int | None, resource_dirs: tuple[Path, ...],
+def bake(files: tuple[Path, ...], output: Path | None, entity: str | None,
+         out_dir: Path | None, jobs: int | None, resource_dirs: tuple[Path, ...],
          event: tuple[tuple[str, float], ...], events_file: Path | None, max_duration: float,
          fps: float, tolerance: float, trace: Path | None, captions: Path | None,
          no_secondary: bool, audio: Path | None, no_audio: bool, **common: Any) -> None:
@@ -260,16 +255,16 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
         _bake_many(files, output, out_dir, jobs, trace, captions, report,
                    lambda sink: _timeline_options(event, events_file, max_duration, sink),
                    lambda timeline: BakeOptions(Path("unused.glb"), fps, tolerance, None, None,
-                                                not no_secondary, timeline),
+                                                not no_secondary, timeline, entity=entity),
                    FrontOptions(tuple(resource_dirs)))
     if output is None:
         raise click.UsageError("give -o OUT for one FILE, or --out-dir DIR")
-    if output.suffix.lower() not in (".glb", ".gltf"):
-        raise click.BadParameter(f"'{output}' must end in .glb or .gltf", param_hint="-o")
-    if audio is not None and audio.suffix.lower() != ".wav":
-        raise click.BadParameter(f"'{audio}' must end in .wav", param_hint="--audio")
-    file = files[0]
+    from mpmlc.bake.formats import usage_problem
     from mpmlc.paths import output_collision
+
+    if (bad_name := usage_problem(output, audio)) is not None:
+        raise click.BadParameter(bad_name[1], param_hint=bad_name[0])
+    file = files[0]
 
     problem = output_collision(file, (("-o", output), ("--trace", trace),
                                       ("--captions", captions)))
@@ -282,7 +277,7 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
         if sink.has_errors:
             return
         options = BakeOptions(output, fps, tolerance, trace, captions, not no_secondary,
-                              timeline, report.strict, audio, no_audio)
+                              timeline, report.strict, audio, no_audio, entity)
         with _progress(report) as progress:
             run_bake(file, FrontOptions(tuple(resource_dirs)), options, sink, progress)
     _run(report, body)

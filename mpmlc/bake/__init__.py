@@ -49,9 +49,11 @@ def bake_size(frames: int, joints: list[int]) -> tuple[int, int]:
 
 
 def _check_options(options: BakeOptions, sink: Sink) -> bool:
-    span = Span(str(options.output))
-    if options.output.suffix.lower() not in (".glb", ".gltf"):
-        sink.error(codes.BAD_OUTPUT_NAME, f"'{options.output}' must end in .glb or .gltf", span)
+    from mpmlc.bake.formats import suffix_problem
+
+    problem = suffix_problem(options.output)
+    if problem is not None:
+        sink.error(codes.BAD_OUTPUT_NAME, problem, Span(str(options.output)))
         return False
     if options.audio is not None and options.audio.suffix.lower() != ".wav":
         sink.error(codes.BAD_AUDIO_NAME, f"'{options.audio}' must end in .wav",
@@ -94,8 +96,7 @@ def render_outputs(timeline: Timeline, options: BakeOptions,
     from mpmlc.bake.audio import audio_path, audio_wav
     from mpmlc.bake.captions import webvtt
     from mpmlc.bake.evaluate import iter_timeline
-    from mpmlc.bake.gltf_pack import pack, to_glb, to_gltf
-    from mpmlc.bake.gltf_writer import build_scene
+    from mpmlc.bake.formats import build_document, serialise
     from mpmlc.bake.trace import trace_bytes
 
     def step(fraction: float) -> None:
@@ -104,11 +105,10 @@ def render_outputs(timeline: Timeline, options: BakeOptions,
 
     baked = iter_timeline(timeline, options.fps, options.secondary,
                               lambda f: step(0.75 * f))
-    scene = build_scene(timeline, baked, options.fps, options.tolerance, __version__)
+    gltf, blob = build_document(timeline, baked, options, __version__)
     step(0.85)
-    gltf, blob = pack(scene)
     _mask_gltf(gltf, secrets)
-    data = to_glb(gltf, blob) if options.output.suffix.lower() == ".glb" else to_gltf(gltf, blob)
+    data = serialise(gltf, blob, options.output)
     step(0.95)
     files: list[tuple[Path, bytes]] = [(options.output, data)]
     if options.trace is not None:
@@ -141,6 +141,12 @@ def bake_timeline(timeline: Timeline, options: BakeOptions, sink: Sink,
                    "nothing to bake: no human entity with a skeleton to animate",
                    hint="give an entity type=\"human\" and a model or motions resource")
         return False
+    from mpmlc.bake.formats import check_tracks, choose_tracks
+
+    chosen = choose_tracks(timeline, options, sink)
+    if chosen is None or not check_tracks(chosen, options, sink):
+        return False
+    timeline = chosen
     joints = [len(track.library.skeleton.names) for track in timeline.tracks]
     frames = math.floor(timeline.duration * options.fps) + 2
     peak, output = bake_size(frames, joints)

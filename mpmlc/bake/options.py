@@ -23,3 +23,4 @@ class BakeOptions:
     strict: bool = False  # --strict: a warning fails the bake before anything is written
     audio: Path | None = None  # the WAV; None: `<output stem>.wav` when the document speaks
     no_audio: bool = False
+    entity: str | None = None  # --entity: bake this agent only (a .vrma holds one)

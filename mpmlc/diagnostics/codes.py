@@ -169,6 +169,14 @@ TEXTURES_DROPPED: Final = _code(
     "the textures of an entity's model are not carried into the bake (their factors are)")
 UNUSED_PERCEPTION: Final = _code(
     "S260", "unused-perception", NOTE, "a perception that no task starts on")
+ONE_AGENT_OUTPUT: Final = _code(
+    "S270", "one-agent-output", ERROR,
+    "a .vrma holds one agent and the document animates several: --entity chooses one")
+UNKNOWN_OUTPUT_ENTITY: Final = _code(
+    "S271", "unknown-output-entity", ERROR, "--entity names no animated entity of the document")
+VRMA_NO_HUMANOID: Final = _code(
+    "S272", "vrma-no-humanoid", ERROR,
+    "a .vrma of an agent whose character has no humanoid hips bone")
 # --- T3xx: the timeline --------------------------------------------------------------------
 MAX_DURATION: Final = _code("T300", "max-duration", ERROR, "the timeline runs past --max-duration")
 PERCEPTION_STORM: Final = _code(
@@ -265,7 +273,7 @@ HAND_INSIDE: Final = _code(
 OUTPUT_UNWRITABLE: Final = _code(
     "G500", "output-unwritable", ERROR, "the output file cannot be written")
 BAD_OUTPUT_NAME: Final = _code(
-    "G501", "bad-output-name", ERROR, "an output path that is not .glb or .gltf")
+    "G501", "bad-output-name", ERROR, "an output path that is not .glb, .gltf or .vrma")
 NOTHING_TO_BAKE: Final = _code(
     "G502", "nothing-to-bake", ERROR, "no human entity with a skeleton to animate")
 BAD_OPTION: Final = _code(

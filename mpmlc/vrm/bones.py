@@ -1,0 +1,147 @@
+"""The VRM 1.0 humanoid: bone names, their hierarchy, and the T-pose (numpy only).
+
+mpmlc's canonical humanoid names (`mpmlc.library.humanoid.BONES`) spell the thumb as
+VRM 0.x does (Proximal, Intermediate, Distal); VRM 1.0 names the same three bones
+Metacarpal, Proximal, Distal. `vrm1_name` converts. `PARENT` is VRM 1.0's humanoid
+hierarchy (VRMC_vrm-1.0 humanoid.md): a file that lacks a bone hangs its children on
+the nearest ancestor it has, as three-vrm's loaders do.
+
+VRM 1.0 and VRM Animation want the rest pose to be a T-pose: facing +Z, arms and fingers
+straight out along the X axis (the avatar's left towards +X), thumbs halfway between +X
+and +Z, legs straight down. `t_pose` turns any humanoid rest pose into that one by
+rotating each limb bone, in world space, by the shortest arc from its rest direction
+(towards its humanoid child) to the T-pose's; the spine, neck, head, shoulders, feet and
+toes keep the directions they have.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from mpmlc.motion import quat
+from mpmlc.motion.retarget import shortest_arc
+
+_SIDES = ("left", "right")
+_FINGERS = ("Index", "Middle", "Ring", "Little")
+_THUMB_V0_TO_V1 = {"Proximal": "Metacarpal", "Intermediate": "Proximal", "Distal": "Distal"}
+
+
+def vrm1_name(bone: str) -> str:
+    """The VRM 1.0 name of an mpmlc humanoid bone (only the thumbs differ).
+
+    >>> vrm1_name("leftThumbProximal"), vrm1_name("leftThumbIntermediate"), vrm1_name("hips")
+    ('leftThumbMetacarpal', 'leftThumbProximal', 'hips')
+    """
+    for side in _SIDES:
+        for old, new in _THUMB_V0_TO_V1.items():
+            if bone == f"{side}Thumb{old}":
+                return f"{side}Thumb{new}"
+    return bone
+
+
+def _parents() -> dict[str, str | None]:
+    parent: dict[str, str | None] = {
+        "hips": None, "spine": "hips", "chest": "spine", "upperChest": "chest",
+        "neck": "upperChest", "head": "neck", "jaw": "head"}
+    for s in _SIDES:
+        parent.update({
+            f"{s}Eye": "head", f"{s}UpperLeg": "hips", f"{s}LowerLeg": f"{s}UpperLeg",
+            f"{s}Foot": f"{s}LowerLeg", f"{s}Toes": f"{s}Foot", f"{s}Shoulder": "upperChest",
+            f"{s}UpperArm": f"{s}Shoulder", f"{s}LowerArm": f"{s}UpperArm",
+            f"{s}Hand": f"{s}LowerArm", f"{s}ThumbMetacarpal": f"{s}Hand",
+            f"{s}ThumbProximal": f"{s}ThumbMetacarpal", f"{s}ThumbDistal": f"{s}ThumbProximal"})
+        for f in _FINGERS:
+            parent.update({f"{s}{f}Proximal": f"{s}Hand",
+                           f"{s}{f}Intermediate": f"{s}{f}Proximal",
+                           f"{s}{f}Distal": f"{s}{f}Intermediate"})
+    return parent
+
+
+PARENT: dict[str, str | None] = _parents()  # VRM 1.0 names
+BONES_V1: tuple[str, ...] = tuple(PARENT)  # parents before children
+
+
+def present_parent(bone: str, present: Mapping[str, object]) -> str | None:
+    """The nearest VRM ancestor of `bone` that is in `present` (None for the hips)."""
+    parent = PARENT[bone]
+    while parent is not None and parent not in present:
+        parent = PARENT[parent]
+    return parent
+
+
+# The child whose direction a bone points along (first one present wins)
+_AIM: dict[str, tuple[str, ...]] = {
+    "hips": ("spine",), "spine": ("chest", "upperChest", "neck"),
+    "chest": ("upperChest", "neck"), "upperChest": ("neck",), "neck": ("head",)}
+for _s in _SIDES:
+    _AIM.update({
+        f"{_s}Shoulder": (f"{_s}UpperArm",), f"{_s}UpperArm": (f"{_s}LowerArm",),
+        f"{_s}LowerArm": (f"{_s}Hand",),
+        f"{_s}Hand": (f"{_s}MiddleProximal", f"{_s}IndexProximal", f"{_s}RingProximal"),
+        f"{_s}UpperLeg": (f"{_s}LowerLeg",), f"{_s}LowerLeg": (f"{_s}Foot",),
+        f"{_s}Foot": (f"{_s}Toes",), f"{_s}ThumbMetacarpal": (f"{_s}ThumbProximal",),
+        f"{_s}ThumbProximal": (f"{_s}ThumbDistal",)})
+    for _f in _FINGERS:
+        _AIM.update({f"{_s}{_f}Proximal": (f"{_s}{_f}Intermediate",),
+                     f"{_s}{_f}Intermediate": (f"{_s}{_f}Distal",)})
+
+
+def _t_direction(bone: str) -> np.ndarray | None:
+    """The T-pose direction of a limb bone (VRM 1.0 name), None where the rest's is kept."""
+    side = 1.0 if bone.startswith("left") else -1.0
+    part = bone[4:] if bone.startswith("left") else bone[5:]
+    if part.startswith("Thumb"):
+        return np.array([side / np.sqrt(2.0), 0.0, 1.0 / np.sqrt(2.0)])
+    if part in ("UpperArm", "LowerArm", "Hand") or part.startswith(_FINGERS):
+        return np.array([side, 0.0, 0.0])
+    if part in ("UpperLeg", "LowerLeg"):
+        return np.array([0.0, -1.0, 0.0])
+    return None
+
+
+def t_pose(world_rest: Mapping[str, np.ndarray], positions: Mapping[str, np.ndarray]
+           ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The T-pose of a humanoid at rest: (world rotations, world positions) per bone.
+
+    `world_rest`: VRM 1.0 bone name -> rest world rotation (4,) xyzw; `positions`: -> rest
+    world position (3,). Each limb bone turns by the shortest arc onto its T-pose
+    direction (a bone without a child to aim along, such as a distal finger joint,
+    turns with its parent); each bone's offset from its parent turns with the parent.
+
+    >>> rest = {"hips": quat.identity(), "leftUpperLeg": quat.identity(),
+    ...         "leftLowerLeg": quat.identity()}
+    >>> pos = {"hips": np.array([0, 1.0, 0]), "leftUpperLeg": np.array([0.1, 0.95, 0]),
+    ...        "leftLowerLeg": np.array([0.2, 0.5, 0.1])}
+    >>> _, p = t_pose(rest, pos)
+    >>> np.round(p["leftLowerLeg"], 4).tolist()
+    [0.1, 0.4783, 0.0]
+    """
+    arcs: dict[str, np.ndarray] = {}
+    world: dict[str, np.ndarray] = {}
+    placed: dict[str, np.ndarray] = {}
+    for bone in BONES_V1:
+        if bone not in world_rest:
+            continue
+        parent = present_parent(bone, world_rest)
+        target = _t_direction(bone)
+        aim = next((c for c in _AIM.get(bone, ()) if c in positions), None)
+        if target is not None and aim is not None:
+            rest_dir = positions[aim] - positions[bone]
+            length = float(np.linalg.norm(rest_dir))
+            arc = (np.asarray(shortest_arc(rest_dir / length, target), dtype=np.float64)
+                   if length > 1e-9 else quat.identity())
+        elif target is not None and parent is not None:
+            arc = arcs[parent]  # a distal joint follows its parent
+        else:
+            arc = quat.identity()
+        arcs[bone] = arc
+        world[bone] = quat.normalize(quat.multiply(arc, world_rest[bone]))
+        if parent is None:
+            placed[bone] = np.asarray(positions[bone], dtype=np.float64)
+        else:
+            offset = np.asarray(positions[bone], dtype=np.float64) - positions[parent]
+            placed[bone] = placed[parent] + quat.rotate(arcs[parent], offset)
+    return world, placed
+
