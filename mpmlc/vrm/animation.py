@@ -80,7 +80,11 @@ def _rest_pose(baked: BakedTrack, bones: dict[str, int]
                ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     skeleton = baked.skeleton
     parents = np.asarray(skeleton.parents)
-    rest = world_rotations(parents, quat.normalize(skeleton.rest_rotations))
+    # the pose the character's file is built in (a T-pose already, for a VRM-ready
+    # model) rather than where it rests between gestures: either would do, as long as
+    # the channels are world rotations of the same skeleton, but the closer the start is
+    # to a T-pose the less the generic T-pose has to guess (the twist of a hand)
+    rest = world_rotations(parents, quat.normalize(skeleton.bind))
     pos = world_positions(parents, np.asarray(skeleton.rest_translations), rest)
     return t_pose({b: rest[j] for b, j in bones.items()}, {b: pos[j] for b, j in bones.items()})
 

@@ -1,12 +1,12 @@
 """VRM Animation out, in the real client: three-vrm and three-vrm-animation in node.
 
-One agent of the two-agent dialogue is baked twice through the CLI, to a .glb and to a
-.vrma (--entity yuki). three-vrm loads the avatars (the shipped girl.vrm and ken.vrm,
-else fixtures made from girl.glb: vrm_fixture.py), plays the .vrma on each, and the
-world directions of its normalized humanoid bones are compared with what three.js
-shows of the same agent in the .glb, at 12 frame times (half of them spread over the
-presentation, half where she speaks); the expression weights with the .glb's morph
-target weights; ken's directions with the girl's.
+Two agents of a dialogue (vrma_dialogue.mpml: yuki is the bundled girl, ken the bundled
+ken, onto whom the girl's gestures are retargeted) are baked through the CLI to one .glb
+and to a .vrma each (--entity). three-vrm loads the shipped girl.vrm and ken.vrm, plays
+each .vrma on each avatar, and the world directions of the normalized humanoid bones
+are compared with what three.js shows of the same agent in the .glb at 12 frame times
+(half spread over the presentation, half where the agent speaks); the expression
+weights with the .glb's morph target weights; ken's directions with the girl's.
 """
 
 from __future__ import annotations
@@ -21,30 +21,42 @@ import numpy as np
 import pygltflib
 import pytest
 from e2e_support import HERE, REPO, node_client, run_json
-from vrm_fixture import avatar_path
+
+from mpmlc.vrm.bones import present_parent
 
 pytestmark = pytest.mark.slow  # real clients
 
-DIALOGUE = REPO / "samples" / "presentations" / "dialogue.mpml"
+DOCUMENT = HERE / "vrma_dialogue.mpml"
+AVATARS = {who: REPO / "mpmlc" / "resources" / who / f"{who}.vrm" for who in ("girl", "ken")}
+AGENTS = ("yuki", "ken")
 REQUIRED_BONES = ("hips", "spine", "head", "leftUpperArm", "leftLowerArm", "leftHand",
                   "rightUpperArm", "rightLowerArm", "rightHand", "leftUpperLeg",
                   "leftLowerLeg", "leftFoot", "rightUpperLeg", "rightLowerLeg", "rightFoot")
 EXPRESSIONS = ("aa", "ih", "ou", "ee", "oh", "blink", "closed")
-# VRM 1.0's humanoid hierarchy, for the bones of the bundled skeleton (child: parent)
 _V1_TO_JOINT = {f"{s}Thumb{new}": f"{s}Thumb{old}" for s in ("left", "right")
                 for new, old in (("Metacarpal", "Proximal"), ("Proximal", "Intermediate"))}
-# bones whose T-pose direction VRM fixes (along the limb), for the ken-versus-girl check
-LIMBS = tuple(f"{s}{p}" for s in ("left", "right") for p in (
-    "UpperArm", "LowerArm", "UpperLeg", "LowerLeg", "IndexProximal", "IndexIntermediate",
-    "MiddleProximal", "MiddleIntermediate"))
-_LIMB_CHILD = {"UpperArm": "LowerArm", "LowerArm": "Hand", "UpperLeg": "LowerLeg",
-               "LowerLeg": "Foot", "IndexProximal": "IndexIntermediate",
-               "IndexIntermediate": "IndexDistal", "MiddleProximal": "MiddleIntermediate",
-               "MiddleIntermediate": "MiddleDistal"}
+# each bone and the child it points at (VRM 1.0 names): the spine, limbs, fingers, feet;
+# LIMBS: the bones whose direction the VRM T-pose fixes (arms, hands, fingers, thumbs,
+# legs), so every avatar points them alike (a neck or a foot rests as each body has it)
+BONE_CHILD = {"hips": "spine", "spine": "chest", "chest": "upperChest", "upperChest": "neck",
+              "neck": "head"}
+for _s in ("left", "right"):
+    BONE_CHILD.update({f"{_s}{a}": f"{_s}{b}" for a, b in (
+        ("Shoulder", "UpperArm"), ("UpperArm", "LowerArm"), ("LowerArm", "Hand"),
+        ("Hand", "MiddleProximal"), ("UpperLeg", "LowerLeg"), ("LowerLeg", "Foot"),
+        ("Foot", "Toes"), ("ThumbMetacarpal", "ThumbProximal"),
+        ("ThumbProximal", "ThumbDistal"))})
+    for _f in ("Index", "Middle", "Ring", "Little"):
+        BONE_CHILD.update({f"{_s}{_f}Proximal": f"{_s}{_f}Intermediate",
+                           f"{_s}{_f}Intermediate": f"{_s}{_f}Distal"})
+
+LIMBS = {b: c for b, c in BONE_CHILD.items()
+         if not b.endswith(("Shoulder", "Foot")) and b not in ("hips", "spine", "chest",
+                                                               "upperChest", "neck")}
 
 
 def _bake(out: Path, *extra: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "mpmlc", "bake", str(DIALOGUE), "-o", str(out),
+    return subprocess.run([sys.executable, "-m", "mpmlc", "bake", str(DOCUMENT), "-o", str(out),
                            "--no-audio", *extra], capture_output=True, text=True, timeout=300)
 
 
@@ -52,15 +64,17 @@ def _bake(out: Path, *extra: str) -> subprocess.CompletedProcess[str]:
 def bakes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     node_client()
     folder = tmp_path_factory.mktemp("vrma")
-    glb, vrma = folder / "dialogue.glb", folder / "yuki.vrma"
-    for out, extra in ((glb, ()), (vrma, ("--entity", "yuki"))):
+    glb = folder / "dialogue.glb"
+    outs = [(glb, ())] + [(folder / f"{a}.vrma", ("--entity", a)) for a in AGENTS]
+    for out, extra in outs:
         proc = _bake(out, *extra)
         assert proc.returncode == 0, proc.stderr
-    return {"folder": folder, "glb": glb, "vrma": vrma, "times": _sample_times(glb)}
+    return {"folder": folder, "glb": glb, **{a: folder / f"{a}.vrma" for a in AGENTS},
+            "times": {a: _sample_times(glb, a) for a in AGENTS}}
 
 
-def _sample_times(glb: Path) -> list[float]:
-    """12 key times of the .glb: 6 spread over it, 6 where yuki's mouth is most open."""
+def _sample_times(glb: Path, agent: str) -> list[float]:
+    """12 key times of the .glb: 6 spread over it, 6 where the agent's mouth is most open."""
     gltf = pygltflib.GLTF2().load(str(glb))
     blob = gltf.binary_blob()
 
@@ -71,7 +85,7 @@ def _sample_times(glb: Path) -> list[float]:
         return np.frombuffer(blob, np.float32, acc.count * {"SCALAR": 1, "VEC3": 3,
                                                             "VEC4": 4}[acc.type], start)
     anim = gltf.animations[0]
-    body = next(i for i, n in enumerate(gltf.nodes) if n.name == "yuki_body")
+    body = next(i for i, n in enumerate(gltf.nodes) if n.name == f"{agent}_body")
     channel = next(c for c in anim.channels if c.target.node == body and c.target.path == "weights")
     sampler = anim.samplers[channel.sampler]
     keys = read(sampler.input).astype(np.float64)
@@ -79,7 +93,7 @@ def _sample_times(glb: Path) -> list[float]:
     spread = np.linspace(0, keys.shape[0] - 1, 6).round().astype(int)
     speaking = np.argsort(-weights[:, :5].sum(axis=1), kind="stable")
     chosen = [int(i) for i in speaking if i not in spread][:6]
-    assert weights[chosen[-1], :5].sum() > 0.1  # she does speak at all six
+    assert weights[chosen[-1], :5].sum() > 0.1  # the agent does speak at all six
     return [float(keys[i]) for i in sorted({*spread.tolist(), *chosen})]
 
 
@@ -112,81 +126,96 @@ def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _pairs(played: dict[str, Any]) -> list[tuple[str, str]]:
     """(parent, child) of every humanoid bone with a humanoid parent in the avatar."""
-    from mpmlc.vrm.bones import present_parent
-
     bones = played["normalized"]
     return [(p, b) for b in bones if (p := present_parent(b, bones)) is not None]
 
 
+def _worst(played: dict[str, Any], glb: dict[str, np.ndarray],
+           pairs: list[tuple[str, str]]) -> dict[str, float]:
+    """Per (bone, child): the largest angle, in degrees, over the times between the
+    normalized bone's direction on the avatar and the joint's in the .glb."""
+    worst = {}
+    for bone, child in pairs:
+        normalized = np.array(played["normalized"][child]) - np.array(played["normalized"][bone])
+        baked = glb[_V1_TO_JOINT.get(child, child)] - glb[_V1_TO_JOINT.get(bone, bone)]
+        worst[f"{bone}->{child}"] = float(np.max(_angle(normalized, baked)))
+    return worst
+
+
 @pytest.mark.parametrize("who", ["girl", "ken"])
-def test_three_vrm_loads_the_avatar(who: str, bakes: dict[str, Any]) -> None:
-    avatar, _ = avatar_path(who, bakes["folder"])
-    info = run_json([node_client(), str(HERE / "three_vrm.mjs"), "avatar", str(avatar)])
+def test_three_vrm_loads_the_shipped_avatar(who: str) -> None:
+    info = run_json([node_client(), str(HERE / "three_vrm.mjs"), "avatar", str(AVATARS[who])])
+    assert info["warnings"] == []
     assert info["metaVersion"] == "1"
     assert set(REQUIRED_BONES) <= set(info["bones"]), info["bones"]
-    assert {"aa", "ih", "ou", "ee", "oh", "blink"} <= set(info["expressions"])
+    assert set(EXPRESSIONS) <= set(info["expressions"])
     rest = {b: np.array(p) for b, p in info["rest"].items()}
     for side, x in (("left", 1.0), ("right", -1.0)):  # a T-pose: arms out along x
         arm = rest[f"{side}Hand"] - rest[f"{side}UpperArm"]
-        assert _angle(arm, np.array([x, 0.0, 0.0])) < 2.0, (side, arm)
+        assert _angle(arm, np.array([x, 0.0, 0.0])) < 1.0, (side, arm)
         leg = rest[f"{side}Foot"] - rest[f"{side}UpperLeg"]
         assert _angle(leg, np.array([0.0, -1.0, 0.0])) < 2.0, (side, leg)
 
 
+@pytest.mark.parametrize("agent", AGENTS)
 @pytest.mark.parametrize("who", ["girl", "ken"])
-def test_the_vrma_on_the_avatar_points_every_bone_as_the_glb_does(
-        who: str, bakes: dict[str, Any]) -> None:
-    avatar, _ = avatar_path(who, bakes["folder"])
-    times = bakes["times"]
+def test_the_vrma_points_the_bones_of_each_avatar_as_the_glb_does(
+        agent: str, who: str, bakes: dict[str, Any]) -> None:
+    """On the avatar of the agent's own character (yuki is the girl), every bone's
+    direction towards its child and every offset of a bone from its parent; on the other
+    avatar, the limbs (their T-pose direction is VRM's, the rest is each body's own)."""
+    times = bakes["times"][agent]
     assert len(times) == 12
-    played = _play(avatar, bakes["vrma"], times)
+    played = _play(AVATARS[who], bakes[agent], times)
     assert played["warnings"] == []
-    assert {"hips", *LIMBS} <= set(played["humanBones"])
-    glb = _glb_positions(bakes["glb"], "yuki", times)
+    assert len(played["humanBones"]) == 52
+    glb = _glb_positions(bakes["glb"], agent, times)
+    own = (agent, who) in (("yuki", "girl"), ("ken", "ken"))
+    worst = _worst(played, glb, list((BONE_CHILD if own else LIMBS).items()))
+    assert len(worst) == (39 if own else 30)
+    assert max(worst.values()) < 2.0, sorted(worst.items(), key=lambda kv: -kv[1])[:5]
+    if own:
+        worst = _worst(played, glb, _pairs(played))
+        assert len(worst) == 51
+        assert max(worst.values()) < 2.0, sorted(worst.items(), key=lambda kv: -kv[1])[:5]
+
+
+@pytest.mark.parametrize("agent", AGENTS)
+def test_the_vrma_expressions_are_the_glb_morph_weights(agent: str,
+                                                        bakes: dict[str, Any]) -> None:
+    times = bakes["times"][agent]
+    morph = run_json([node_client(), str(HERE / "three_morph.mjs"), str(bakes["glb"]),
+                      *map(repr, times)])["meshes"][f"{agent}_body_1"]
+    for who in ("girl", "ken"):
+        played = _play(AVATARS[who], bakes[agent], times)
+        for name in EXPRESSIONS:
+            got, want = np.array(played["expressions"][name]), np.array(morph[name])
+            assert np.max(np.abs(got - want)) < 1e-3, (who, name, got, want)
+        assert max(max(played["expressions"][v]) for v in ("aa", "ih", "ou", "ee", "oh")) > 0.3
+
+
+@pytest.mark.parametrize("agent", AGENTS)
+def test_the_same_vrma_on_ken_and_on_the_girl_points_the_bones_alike(
+        agent: str, bakes: dict[str, Any]) -> None:
+    times = bakes["times"][agent]
+    girl = _play(AVATARS["girl"], bakes[agent], times)
+    ken = _play(AVATARS["ken"], bakes[agent], times)
     worst = {}
-    for parent, child in _pairs(played):
-        normalized = (np.array(played["normalized"][child])
-                      - np.array(played["normalized"][parent]))
-        joint_parent = _V1_TO_JOINT.get(parent, parent)
-        joint_child = _V1_TO_JOINT.get(child, child)
-        baked = glb[joint_child] - glb[joint_parent]
-        worst[f"{parent}->{child}"] = float(np.max(_angle(normalized, baked)))
-    assert len(worst) >= 50
+    for bone, child in LIMBS.items():
+        a = np.array(girl["normalized"][child]) - np.array(girl["normalized"][bone])
+        b = np.array(ken["normalized"][child]) - np.array(ken["normalized"][bone])
+        worst[bone] = float(np.max(_angle(a, b)))
     assert max(worst.values()) < 2.0, sorted(worst.items(), key=lambda kv: -kv[1])[:5]
 
 
-def test_the_vrma_expressions_are_the_glb_morph_weights(bakes: dict[str, Any]) -> None:
-    avatar, _ = avatar_path("girl", bakes["folder"])
-    times = bakes["times"]
-    played = _play(avatar, bakes["vrma"], times)
-    morph = run_json([node_client(), str(HERE / "three_morph.mjs"), str(bakes["glb"]),
-                      *map(repr, times)])["meshes"]["yuki_body_1"]
-    for name in EXPRESSIONS:
-        got, want = np.array(played["expressions"][name]), np.array(morph[name])
-        assert np.max(np.abs(got - want)) < 1e-3, (name, got, want)
-    assert max(max(played["expressions"][v]) for v in ("aa", "ih", "ou", "ee", "oh")) > 0.3
-
-
-def test_the_same_vrma_on_ken_and_on_the_girl_points_the_limbs_alike(
-        bakes: dict[str, Any]) -> None:
-    times = bakes["times"]
-    girl = _play(avatar_path("girl", bakes["folder"])[0], bakes["vrma"], times)
-    ken = _play(avatar_path("ken", bakes["folder"])[0], bakes["vrma"], times)
-    for bone in LIMBS:
-        side = "left" if bone.startswith("left") else "right"
-        child = side + _LIMB_CHILD[bone.removeprefix(side)]
-        a = np.array(girl["normalized"][child]) - np.array(girl["normalized"][bone])
-        b = np.array(ken["normalized"][child]) - np.array(ken["normalized"][bone])
-        assert np.max(_angle(a, b)) < 2.0, bone
-
-
-def test_the_validator_finds_no_error_in_the_vrma(bakes: dict[str, Any]) -> None:
-    report = run_json([node_client(), str(HERE / "validate.mjs"), str(bakes["vrma"])])
+@pytest.mark.parametrize("agent", AGENTS)
+def test_the_validator_finds_no_error_in_the_vrma(agent: str, bakes: dict[str, Any]) -> None:
+    report = run_json([node_client(), str(HERE / "validate.mjs"), str(bakes[agent])])
     issues = report["issues"]
     assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"]
     unsupported = [m for m in issues["messages"] if m["code"] == "UNSUPPORTED_EXTENSION"]
     assert [m["message"].split("'")[1] for m in unsupported] == ["VRMC_vrm_animation"]
-    data = json.loads(_json_chunk(bakes["vrma"]))
+    data = json.loads(_json_chunk(bakes[agent]))
     assert data["extensionsUsed"] == ["VRMC_vrm_animation"]
     assert data["extensions"]["VRMC_vrm_animation"]["specVersion"] == "1.0"
 

@@ -17,7 +17,9 @@ import fs from 'node:fs';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 import { VRMLoaderPlugin } from '@pixiv/three-vrm';
-import { VRMAnimationLoaderPlugin, createVRMAnimationClip } from '@pixiv/three-vrm-animation';
+import {
+  VRMAnimationLoaderPlugin, VRMLookAtQuaternionProxy, createVRMAnimationClip,
+} from '@pixiv/three-vrm-animation';
 
 if (globalThis.ProgressEvent === undefined) {
   globalThis.ProgressEvent = class ProgressEvent extends Event {
@@ -61,6 +63,11 @@ if (mode === 'avatar' || mode === 'play') {
     const vrma = anim.userData.vrmAnimations?.[0];
     if (!vrma) throw new Error('VRMAnimationLoaderPlugin found no VRM Animation');
     const times = args.slice(2).map(Number);
+    if (vrm.lookAt) { // as three-vrm-animation's README does: the proxy the clip drives
+      const proxy = new VRMLookAtQuaternionProxy(vrm.lookAt);
+      proxy.name = 'VRMLookAtQuaternionProxy';
+      vrm.scene.add(proxy);
+    }
     const clip = createVRMAnimationClip(vrma, vrm);
     const mixer = new THREE.AnimationMixer(vrm.scene);
     const action = mixer.clipAction(clip);
