@@ -19,7 +19,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 TARGET = ROOT / "docs" / "architecture.md"
 SAMPLE = ROOT / "docs" / "tutorial" / "01_hello.mpml"
-PACKAGES = ("diagnostics", "front", "library", "speech", "timeline", "motion", "bake",
+PACKAGES = ("diagnostics", "front", "library", "speech", "timeline", "motion", "bake", "vrm",
             "inspect", "preview")
 FRAME_TIME = 1.0  # seconds: the frame whose pose is shown
 
@@ -374,6 +374,11 @@ before the tests; both must report nothing.
   (`estimate.py`), the mixer of the audio track (`mixer.py`) and the visemes
   (`visemes.py`). The scheduler asks it how long a `speak` lasts; the bake mixes the audio
   and moves the mouths (`bake/audio.py`, `bake/mouth.py`). docs/speech.md describes it.
+- `mpmlc/vrm/`: VRM beside the bake. `bake/formats.py` holds the output suffixes
+  (`.glb`, `.gltf`, `.vrma`) and hands a `.vrma` to `vrm/animation.py`, which builds a
+  VRM Animation of one agent from the baked poses with the bake's own glTF objects
+  (`bake/gltf_pack.py`) and mouth weights (`bake/mouth.py`); `vrm/bones.py` is the VRM 1.0
+  humanoid (names, hierarchy, T-pose). See [characters.md](characters.md#vrm-animation).
 - `mpmlc/preview/` is not a stage but a second caller of `pipeline.py` beside `cli.py`:
   `mpmlc preview` bakes through `pipeline.bake` into a private folder, serves the bytes
   and a three.js page (`preview/static/`, three.js vendored), and re-bakes on saves; it

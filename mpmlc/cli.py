@@ -242,7 +242,7 @@ def bake(files: tuple[Path, ...], output: Path | None, entity: str | None,
          event: tuple[tuple[str, float], ...], events_file: Path | None, max_duration: float,
          fps: float, tolerance: float, trace: Path | None, captions: Path | None,
          no_secondary: bool, audio: Path | None, no_audio: bool, **common: Any) -> None:
-    """Compile presentations into glTF 2.0 animations (.glb or .gltf).
+    """Compile presentations into glTF 2.0 animations (.glb, .gltf) or VRM Animation (.vrma).
 
     One FILE with -o OUT; or many with --out-dir DIR, --jobs at a time."""
     from mpmlc.bake.options import BakeOptions

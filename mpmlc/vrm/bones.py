@@ -8,14 +8,14 @@ the nearest ancestor it has, as three-vrm's loaders do.
 
 VRM 1.0 and VRM Animation want the rest pose to be a T-pose: facing +Z, arms and fingers
 straight out along the X axis (the avatar's left towards +X) with the palms down, thumbs
-level halfway between +X and +Z, legs straight down (each ankle under its hip). `t_pose` turns any humanoid rest
-pose into that one joint by joint down the hierarchy, as an animator would straighten
-a rig: each limb bone, carried by its parent's correction, turns by the shortest arc
-onto its T-pose direction (towards its humanoid child; a hand towards the middle of its
-knuckles, an upper leg towards its ankle), and a hand also turns about that direction
-until its palm faces down; every other bone (spine, neck, head, shoulders, lower legs,
-feet, toes, a distal finger joint) turns with its parent, so a knee keeps its slight
-bend and a foot its angle to the shin.
+level halfway between +X and +Z, legs straight down (each ankle under its hip). `t_pose`
+turns any humanoid rest pose into that one joint by joint down the hierarchy, as an
+animator would straighten a rig: each limb bone, carried by its parent's correction,
+turns by the shortest arc onto its T-pose direction (towards its humanoid child; a hand
+towards the middle of its knuckles, an upper leg towards its ankle), and a hand also
+turns about that direction until its palm faces down; every other bone (spine, neck,
+head, shoulders, lower legs, feet, toes, a distal finger joint) turns with its parent,
+so a knee keeps its slight bend and a foot its angle to the shin.
 """
 
 from __future__ import annotations

@@ -109,7 +109,7 @@ def _glb_positions(glb: Path, entity: str, times: list[float]) -> dict[str, np.n
                       *map(repr, times)])["nodes"]
     root = next(i for i, n in nodes.items() if n["name"] == entity)
     out: dict[str, np.ndarray] = {}
-    for i, n in nodes.items():
+    for n in nodes.values():
         up = n["parent"]
         while up is not None and str(up) != root:
             up = nodes[str(up)]["parent"]
