@@ -39,7 +39,7 @@ def node_client() -> str:
     node = shutil.which("node")
     if node is None:
         missing("node is not installed")
-    for package in ("gltf-validator", "three"):
+    for package in ("gltf-validator", "three", "@pixiv/three-vrm", "@pixiv/three-vrm-animation"):
         if not (HERE / "node_modules" / package / "package.json").is_file():
             missing(f"npm package {package} is not installed: run `npm ci` in tests/e2e")
     return node  # type: ignore[return-value]

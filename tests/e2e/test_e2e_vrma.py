@@ -174,7 +174,9 @@ def test_the_vrma_points_the_bones_of_each_avatar_as_the_glb_does(
     worst = _worst(played, glb, list((BONE_CHILD if own else LIMBS).items()))
     assert len(worst) == (39 if own else 30)
     assert max(worst.values()) < 2.0, sorted(worst.items(), key=lambda kv: -kv[1])[:5]
-    if own:
+    if own:  # the same hips height: the hips go where the .glb's go
+        hips = np.array(played["normalized"]["hips"])
+        assert np.max(np.linalg.norm(hips - glb["hips"], axis=-1)) < 1e-3
         worst = _worst(played, glb, _pairs(played))
         assert len(worst) == 51
         assert max(worst.values()) < 2.0, sorted(worst.items(), key=lambda kv: -kv[1])[:5]
