@@ -26,7 +26,7 @@ from mpmlc.motion import sampling
 
 
 def _read(file: Path, decl: LibraryDecl, sink: Sink) -> Footage | None:
-    from mpmlc.library.bvh import bvh_footage, read_bvh
+    from mpmlc.library.bvh import bvh_footage, read_bvh, scale_fits
     from mpmlc.library.gltf_footage import gltf_footage, open_gltf
 
     rest = decl.rest_pose
@@ -34,7 +34,9 @@ def _read(file: Path, decl: LibraryDecl, sink: Sink) -> Footage | None:
     label = rest.footage or decl.skeleton
     if file.suffix.lower() == ".bvh":
         bvh = read_bvh(file, sink, rest.span, label)
-        return bvh_footage(bvh, decl.skeleton_scale, label) if bvh is not None else None
+        if bvh is None or not scale_fits(bvh, decl.skeleton_scale, sink, rest.span, "rest pose"):
+            return None
+        return bvh_footage(bvh, decl.skeleton_scale, label)
     gf = open_gltf(file, sink, rest.span, label)
     return gltf_footage(gf, rest.animation, sink, rest.span, label) if gf is not None else None
 

@@ -231,3 +231,29 @@ def test_bvh_empty_and_binary(tmp_path: Path) -> None:
     path.write_bytes(bytes(range(256)) * 10)
     sink = Sink()
     assert read_bvh(path, sink, SPAN) is None and sink.codes() == ["LP002"]
+
+
+def test_rest_pose_bvh_past_float32_at_the_library_scale(tmp_path: Path) -> None:
+    """A <RestPose> BVH is read at the library's skeletonScale like every sample: a root
+    position of 1e37 units at scale 100 is past float32 and must be LP041 at the RestPose,
+    not pass lint and then fail the bake as a skeleton that 'does not span a body frame'."""
+    from click.testing import CliRunner
+
+    from mpmlc.cli import main
+
+    data = Path(__file__).parents[1] / "data" / "libraries"
+    (tmp_path / "footage").mkdir()
+    (tmp_path / "footage" / "skel.bvh").write_bytes((data / "footage" / "skel.bvh").read_bytes())
+    head, motion = (data / "footage" / "nod.bvh").read_text().split("MOTION")
+    lines = motion.strip().splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("Frame Time")) + 1
+    frames = [" ".join(["1e37", *line.split()[1:]]) for line in lines[first:]]
+    (tmp_path / "footage" / "huge.bvh").write_text(
+        head + "MOTION\n" + "\n".join(lines[:first] + frames) + "\n")
+    library = (data / "lp005_rest_pose.xml").read_text().replace(
+        'footage/nod.bvh" frame="5000"', 'footage/huge.bvh" frame="0"').replace(
+        'transitionRate="0.5"', 'transitionRate="0.5" skeletonScale="100"')
+    (tmp_path / "lib.xml").write_text(library)
+    result = CliRunner().invoke(main, ["lint-phases", "--no-color", str(tmp_path / "lib.xml")])
+    assert result.exit_code == 1, result.output
+    assert "lib.xml:4:3: error[LP041]: rest pose: huge.bvh has lengths up to 1e+37" in result.output
