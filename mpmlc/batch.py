@@ -102,24 +102,22 @@ class LibraryCache:
     """Load each motion library once for the documents of one chunk (most documents of a
     batch share the bundled girl, whose loading is most of a small document's bake).
 
-    A library is reused only while its file, skeleton and footage are unchanged (size
-    and modification time); libraries with errors are not kept, so each document that
-    uses one reports them."""
+    A library is reused only while its file, skeleton, rest-pose and sample footage are
+    unchanged (size and modification time); libraries with errors are not kept, so each
+    document that uses one reports them."""
 
     def __init__(self) -> None:
         self._kept: dict[Path, tuple[tuple[tuple[int, int] | None, ...], Library]] = {}
 
     @staticmethod
     def _signature(library: Library) -> tuple[tuple[int, int] | None, ...]:
-        from mpmlc.library.fitting import resolve
+        from mpmlc.library.fitting import library_files
 
-        decl = library.decl
-        files = [decl.path, resolve(decl.path, decl.skeleton)]
-        files += [resolve(decl.path, s.footage) for m in decl.motions for s in m.samples]
+        files = [library.decl.path, *library_files(library.decl)]
         stamps = []
         for file in files:
             try:
-                info = file.stat() if file is not None else None
+                info = file.stat()
             except OSError:
                 info = None
             stamps.append((info.st_size, info.st_mtime_ns) if info is not None else None)

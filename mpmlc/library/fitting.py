@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from mpmlc.diagnostics import Sink, codes
-from mpmlc.library.decl import SampleDecl
+from mpmlc.library.decl import LibraryDecl, SampleDecl
 from mpmlc.library.footage import Footage
 from mpmlc.library.types import Skeleton
 from mpmlc.motion import quat
@@ -29,6 +29,16 @@ def resolve(library: Path, relative: str) -> Path | None:
     except (OSError, RuntimeError):  # a symlink loop: reported as missing
         return folder / given
     return real if real.is_relative_to(folder) else None
+
+
+def library_files(decl: LibraryDecl) -> list[Path]:
+    """Every file loading this library reads besides the library itself: its skeleton,
+    its rest-pose footage and every sample's footage (resolved; refused paths left out).
+    A cache or a watcher that misses one serves a stale library."""
+    names = [decl.skeleton] + [s.footage for m in decl.motions for s in m.samples]
+    if decl.rest_pose is not None and decl.rest_pose.footage:
+        names.append(decl.rest_pose.footage)
+    return [p for p in (resolve(decl.path, n) for n in names) if p is not None]
 
 
 def fit(footage: Footage, skeleton: Skeleton, sample: SampleDecl,

@@ -105,7 +105,7 @@ def watched_files(timeline: Timeline) -> set[Path]:
     their skeletons, rest-pose and footage files (resolved as the library loader does),
     and each model's bone map beside it (watched even while absent: adding one matters)."""
     from mpmlc.library.bonemap import sidecar_path
-    from mpmlc.library.fitting import resolve
+    from mpmlc.library.fitting import library_files
 
     files: set[Path] = set()
     for track in timeline.tracks:
@@ -114,8 +114,5 @@ def watched_files(timeline: Timeline) -> set[Path]:
                   if p is not None]
         files.update(models + [sidecar_path(m) for m in models])
         files.update(p for p in (entity.library_path, decl.path) if p is not None)
-        names = [decl.skeleton] + [s.footage for m in decl.motions for s in m.samples]
-        if decl.rest_pose is not None and decl.rest_pose.footage:
-            names.append(decl.rest_pose.footage)
-        files.update(p for p in (resolve(decl.path, n) for n in names) if p is not None)
+        files.update(library_files(decl))
     return {p.resolve() for p in files}

@@ -134,6 +134,28 @@ def test_sigterm_leaves_no_partial_output(tmp_path: Path) -> None:
     assert len([n for n in names if n.endswith(".glb")]) < 40
 
 
+def test_the_library_cache_watches_the_rest_pose_footage(tmp_path: Path) -> None:
+    """A <RestPose> footage changed between two documents of a chunk is read again
+    (the cache used to stamp only the library, skeleton and sample footage)."""
+    from mpmlc.batch import LibraryCache
+    from mpmlc.diagnostics import Sink
+
+    data = ROOT / "tests" / "data" / "libraries"
+    (tmp_path / "footage").mkdir()
+    for name in ("skel.bvh", "nod.bvh"):
+        (tmp_path / "footage" / name).write_bytes((data / "footage" / name).read_bytes())
+    rest = tmp_path / "footage" / "rest.bvh"
+    rest.write_bytes((data / "footage" / "nod.bvh").read_bytes())
+    (tmp_path / "lib.xml").write_text((data / "lp005_rest_pose.xml").read_text().replace(
+        'footage/nod.bvh" frame="5000"', 'footage/rest.bvh" frame="0"'))
+    cache = LibraryCache()
+    first = cache(tmp_path / "lib.xml", Sink())
+    assert first is not None and cache(tmp_path / "lib.xml", Sink()) is first
+    os.utime(rest, ns=(rest.stat().st_atime_ns, rest.stat().st_mtime_ns + 10**9))
+    again = cache(tmp_path / "lib.xml", Sink())
+    assert again is not None and again is not first
+
+
 def test_a_chunk_loads_a_library_once_while_its_files_are_unchanged(tmp_path: Path) -> None:
     import shutil
 
