@@ -10,6 +10,8 @@ It writes, byte-identically on every run, into ``mpmlc/resources/girl/`` (or OUT
   rigidly skinned low-poly body (ellipsoids per bone), four materials, morph targets for the mouth
   (`aa`, `ih`, `ou`, `ee`, `oh`, `closed`: the visemes of mpmlc's lip sync) and `blink`,
   no animation;
+- ``girl.vrm``: the same character as a VRM 1.0 avatar, resting in the VRM T-pose
+  (``samples/characters/vrm_extension.py``);
 - ``footage.glb``: the same skeleton nodes (same names and rest TRS) with one animation per
   library sample (LINEAR samplers, rotation channels, float32);
 - ``library.xml``: the motion library (``spec/library.md``) that annotates the footage;
@@ -43,6 +45,19 @@ from pathlib import Path
 
 import numpy as np
 import pygltflib as G
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from model_files import (
+    Builder,
+    Morph,
+    Part,
+    Rig,
+    f32,
+    repose,
+    world_matrices,
+    write_model,
+)
+from vrm_extension import thumb_rotation, vrmc_vrm
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[2]
@@ -121,24 +136,6 @@ def rotation_vector(m: np.ndarray) -> np.ndarray:
     q = q_from_m(m)
     half = np.arctan2(np.linalg.norm(q[:3]), q[3])
     return q[:3] / np.sin(half) * 2 * half if half > 1e-12 else np.zeros(3)
-
-
-def f32(v: float) -> float:
-    """Round to the nearest float32, so JSON numbers equal what accessors store."""
-    return float(np.float32(v))
-
-
-# Values that are zero in exact arithmetic come out as 1e-18 .. 3e-16 of rounding noise,
-# and that noise differs between numpy releases (their SIMD sin/cos/sqrt). Snapping it to
-# zero keeps the committed files byte for byte reproducible across numpy versions.
-ROUNDING_NOISE = 1e-12
-
-
-def snap_noise(a: np.ndarray) -> np.ndarray:
-    """A copy of ``a`` (float) with every |value| below ROUNDING_NOISE set to +0.0."""
-    a = np.array(a)
-    a[np.abs(a) < ROUNDING_NOISE] = 0.0
-    return a
 
 
 # --------------------------------------------------------------------------------------
@@ -823,21 +820,10 @@ MATERIALS = (
 )
 
 
-@dataclass
-class Part:
-    joint: str
-    material: str
-    pos: np.ndarray
-    nrm: np.ndarray
-    tri: np.ndarray
-    role: str = ""  # "mouth" / "eye": the parts the morph targets move
-    centre: np.ndarray = field(default_factory=lambda: np.zeros(3))
-
-
 # Morph targets (mouth shapes named after mpmlc's visemes, docs/speech.md, and a blink):
 # per target, the part it moves and that part's scale about its centre (x, y, z) and
 # offset (metres). The mouth is a flat dark ellipsoid: open vowels stretch it down.
-MORPHS: tuple[tuple[str, str, tuple[float, float, float], tuple[float, float, float]], ...] = (
+MORPHS: tuple[Morph, ...] = (
     ("aa", "mouth", (0.95, 4.2, 1.0), (0.0, -0.008, 0.0)),
     ("ih", "mouth", (1.1, 2.2, 1.0), (0.0, -0.003, 0.0)),
     ("ou", "mouth", (0.55, 2.4, 1.2), (0.0, -0.003, 0.003)),
@@ -950,155 +936,51 @@ def body_parts() -> list[Part]:
 
 
 # --------------------------------------------------------------------------------------
-# glTF writing
+# glTF and VRM writing
 # --------------------------------------------------------------------------------------
-class Builder:
-    """Collects binary data and accessors; everything is assigned in order, deterministically."""
-
-    def __init__(self) -> None:
-        self.g = G.GLTF2(asset=G.Asset(version="2.0", generator="mpmlc girl author.py"))
-        self.blob = bytearray()
-
-    def accessor(self, data: np.ndarray, ctype: int, atype: str, target: int | None = None,
-                 minmax: bool = False) -> int:
-        if data.dtype.kind == "f":
-            data = snap_noise(data)
-        while len(self.blob) % 4:
-            self.blob.append(0)
-        raw = np.ascontiguousarray(data).tobytes()
-        self.g.bufferViews.append(G.BufferView(buffer=0, byteOffset=len(self.blob),
-                                               byteLength=len(raw), target=target))
-        self.blob += raw
-        flat = data.reshape(len(data), -1)
-        acc = G.Accessor(bufferView=len(self.g.bufferViews) - 1, componentType=ctype,
-                         count=len(data), type=atype)
-        if minmax:
-            acc.min = [f32(v) if ctype == G.FLOAT else int(v) for v in flat.min(axis=0)]
-            acc.max = [f32(v) if ctype == G.FLOAT else int(v) for v in flat.max(axis=0)]
-        self.g.accessors.append(acc)
-        return len(self.g.accessors) - 1
-
-    def sparse_vec3(self, moved: tuple[np.ndarray, np.ndarray], count: int) -> int:
-        """A VEC3 float accessor of `count` zeros but at the `moved` (indices, values):
-        a sparse accessor without a buffer view (glTF 3.6.2.3), with its min/max."""
-        index, values = moved
-        values = snap_noise(values).astype(np.float32)
-        acc = G.Accessor(componentType=G.FLOAT, count=count, type=G.VEC3, byteOffset=None,
-                         min=[0.0, 0.0, 0.0], max=[0.0, 0.0, 0.0])
-        if len(index):
-            lo = np.minimum(values.min(axis=0), 0.0)
-            hi = np.maximum(values.max(axis=0), 0.0)
-            acc.min, acc.max = [f32(v) for v in lo], [f32(v) for v in hi]
-            views = []
-            for raw in (index.astype(np.uint16).tobytes(), values.tobytes()):
-                while len(self.blob) % 4:
-                    self.blob.append(0)
-                self.g.bufferViews.append(G.BufferView(buffer=0, byteOffset=len(self.blob),
-                                                       byteLength=len(raw)))
-                self.blob += raw
-                views.append(len(self.g.bufferViews) - 1)
-            acc.sparse = G.Sparse(count=len(index),
-                                  indices=G.AccessorSparseIndices(bufferView=views[0],
-                                                          componentType=G.UNSIGNED_SHORT),
-                                  values=G.AccessorSparseValues(bufferView=views[1]))
-        self.g.accessors.append(acc)
-        return len(self.g.accessors) - 1
-
-    def skeleton_nodes(self) -> None:
-        for j in JOINTS:
-            kids = [INDEX[c.name] for c in JOINTS if c.parent == j.name]
-            q = snap_noise(REST_Q[j.name])
-            node = G.Node(name=j.name, translation=[f32(v) for v in j.t], children=kids or [])
-            if np.max(np.abs(q[:3])) > 0:
-                node.rotation = [float(v) for v in q]
-            self.g.nodes.append(node)
-
-    def finish(self, path: Path) -> None:
-        while len(self.blob) % 4:
-            self.blob.append(0)
-        self.g.buffers = [G.Buffer(byteLength=len(self.blob))]
-        self.g.set_binary_blob(bytes(self.blob))
-        path.write_bytes(b"".join(self.g.save_to_bytes()))
-
-
-def world_matrices() -> np.ndarray:
-    """(J, 4, 4) world rest matrices from the float32-rounded node TRS."""
-    out = np.zeros((len(JOINTS), 4, 4))
-    for i, j in enumerate(JOINTS):
-        L = np.eye(4)
-        L[:3, :3] = m_from_q(REST_Q[j.name])
-        L[:3, 3] = [f32(v) for v in j.t]
-        out[i] = L if j.parent is None else out[INDEX[j.parent]] @ L
-    return out
-
-
-def morph_deltas(parts: list[Part], target: str) -> tuple[np.ndarray, np.ndarray]:
-    """(vertex indices (K,), position deltas (K, 3)) of one morph target over `parts`
-    laid end to end, only the vertices it moves."""
-    _, role, scale, offset = next(m for m in MORPHS if m[0] == target)
-    index, delta, base = [], [], 0
-    for p in parts:
-        if p.role == role:
-            index.append(np.arange(base, base + len(p.pos)))
-            delta.append((p.pos - p.centre) * (np.asarray(scale) - 1.0) + np.asarray(offset))
-        base += len(p.pos)
-    if not index:
-        return np.zeros(0, np.int64), np.zeros((0, 3))
-    return np.concatenate(index), np.concatenate(delta)
+GIRL_RIG = Rig(JOINTS, REST_Q)
+GENERATOR = "mpmlc girl author.py"
 
 
 def write_girl(path: Path) -> None:
-    b = Builder()
-    b.skeleton_nodes()
-    wm = world_matrices()
-    ibm = np.linalg.inv(wm).transpose(0, 2, 1).astype(np.float32)  # column-major
-    ibm_acc = b.accessor(ibm.reshape(-1, 16), G.FLOAT, G.MAT4)
-    b.g.skins.append(G.Skin(name="girl", joints=list(range(len(JOINTS))), skeleton=0,
-                            inverseBindMatrices=ibm_acc))
-    parts = body_parts()
-    prims = []
-    for mi, (mname, colour, metal, rough) in enumerate(MATERIALS):
-        b.g.materials.append(G.Material(
-            name=mname, doubleSided=(mname == "dress"),
-            pbrMetallicRoughness=G.PbrMetallicRoughness(
-                baseColorFactor=list(colour), metallicFactor=metal, roughnessFactor=rough)))
-        mine = [p for p in parts if p.material == mname]
-        pos, nrm, tri, jnt = [], [], [], []
-        base = 0
-        for p in mine:
-            pos.append(p.pos)
-            nrm.append(p.nrm)
-            tri.append(p.tri + base)
-            jnt.append(np.full(len(p.pos), INDEX[p.joint]))
-            base += len(p.pos)
-        pos_a = np.concatenate(pos).astype(np.float32)
-        nrm_a = np.concatenate(nrm).astype(np.float32)
-        nrm_a /= np.linalg.norm(nrm_a, axis=1, keepdims=True)
-        joints = np.zeros((base, 4), np.uint8)
-        joints[:, 0] = np.concatenate(jnt)
-        weights = np.zeros((base, 4), np.float32)
-        weights[:, 0] = 1.0
-        idx = np.concatenate(tri).astype(np.uint16).reshape(-1)
-        attrs = G.Attributes(
-            POSITION=b.accessor(pos_a, G.FLOAT, G.VEC3, G.ARRAY_BUFFER, minmax=True),
-            NORMAL=b.accessor(nrm_a, G.FLOAT, G.VEC3, G.ARRAY_BUFFER),
-            JOINTS_0=b.accessor(joints, G.UNSIGNED_BYTE, G.VEC4, G.ARRAY_BUFFER),
-            WEIGHTS_0=b.accessor(weights, G.FLOAT, G.VEC4, G.ARRAY_BUFFER))
-        ia = b.accessor(idx, G.UNSIGNED_SHORT, G.SCALAR, G.ELEMENT_ARRAY_BUFFER)
-        targets = [G.Attributes(POSITION=b.sparse_vec3(morph_deltas(mine, name), base))
-                   for name, *_ in MORPHS]
-        prims.append(G.Primitive(attributes=attrs, indices=ia, material=mi, targets=targets))
-    b.g.meshes.append(G.Mesh(name="girl", primitives=prims, weights=[0.0] * len(MORPHS),
-                             extras={"targetNames": [name for name, *_ in MORPHS]}))
-    b.g.nodes.append(G.Node(name="girl_body", mesh=0, skin=0))
-    b.g.scenes.append(G.Scene(name="girl", nodes=[0, len(b.g.nodes) - 1]))
-    b.g.scene = 0
-    b.finish(path)
+    write_model(path, "girl", GENERATOR, GIRL_RIG, body_parts(), MATERIALS, MORPHS,
+                double_sided=("dress",))
+
+
+EYES = (0.0, 1.522, 0.094)  # between the eyes (the eye parts of body_parts)
+
+
+def tpose_rig(joints: list[Joint]) -> Rig:
+    """The rig resting in the VRM T-pose: every joint of ``joints`` (the girl's names,
+    tree and bone axes) unrotated, so arms, hands and fingers lie along X, but the
+    thumbs, turned level to 45 degrees between X and +Z."""
+    R = {j.name: np.eye(3) for j in joints}
+    for side, s in SIDES:
+        R[f"{side}ThumbProximal"] = thumb_rotation(thumb_dir(s), s)
+    return Rig(joints, {n: np.array([f32(v) for v in q_from_m(m)]) for n, m in R.items()})
+
+
+def write_girl_vrm(path: Path) -> None:
+    """girl.vrm: the girl in the VRM T-pose (same nodes and translations as girl.glb, only
+    the rest rotations differ), her mesh moved rigidly with its joints from her A pose."""
+    rig = tpose_rig(JOINTS)
+    wm = world_matrices(rig)
+    to = {n: wm[i] for i, n in enumerate(NAMES)}
+    a_pose = {}
+    for n in NAMES:
+        a_pose[n] = np.eye(4)
+        a_pose[n][:3, :3], a_pose[n][:3, 3] = REST_W[n], REST_P[n]
+    parts = repose(body_parts(), a_pose, to)
+    eyes = np.array(EYES) - wm[INDEX["head"]][:3, 3]
+    write_model(path, "girl", GENERATOR, rig, parts, MATERIALS, MORPHS,
+                double_sided=("dress",),
+                extend=lambda g, body: vrmc_vrm(g, body, NAMES, [m[0] for m in MORPHS],
+                                                "girl", "1.0", eyes))
 
 
 def write_footage(path: Path, clips: list[Clip]) -> None:
-    b = Builder()
-    b.skeleton_nodes()
+    b = Builder(GENERATOR)
+    b.skeleton_nodes(GIRL_RIG)
     b.g.scenes.append(G.Scene(name="footage", nodes=[0]))
     b.g.scene = 0
     for c in clips:
@@ -1159,6 +1041,7 @@ the committed files equal a fresh build).
 | file | what |
 |---|---|
 | `girl.glb` | the character: 52 joints with VRM-style names (`hips` is the root), one skin, a rigidly skinned low-poly body (ellipsoids per bone), 4 materials, 7 morph targets (sparse): the mouth shapes `aa`, `ih`, `ou`, `ee`, `oh`, `closed` (the visemes of docs/speech.md) and `blink`, no animation |
+| `girl.vrm` | the same character as a VRM 1.0 avatar (`VRMC_vrm`): the same nodes, translations, mesh and materials, resting in the VRM T-pose (arms, hands and fingers along X, palms down, thumbs level at 45 degrees forward; only the rest rotations and the mesh's pose differ), the humanoid bones from the joint names (the thumb's three as VRM 1.0's `ThumbMetacarpal`, `ThumbProximal`, `ThumbDistal`), the expressions `aa`, `ih`, `ou`, `ee`, `oh`, `blink` (presets) and `closed` (custom) bound to the morph targets of the same names, `lookAt` and `firstPerson` |
 | `footage.glb` | the same skeleton nodes (same names and rest TRS), one animation per library sample, LINEAR rotation channels |
 | `library.xml` | the motion library (`spec/library.md`): motions, adverbs, phases, samples, boundaries |
 
@@ -1205,6 +1088,7 @@ def build(out_dir: Path | str = DEFAULT_OUT, check: bool = True) -> dict[str, ob
                     raise AssertionError(f"{s.name}: the forearms pass through each other "
                                          f"(gap {c.min_forearm_gap:.3f} m)")
     write_girl(out / "girl.glb")
+    write_girl_vrm(out / "girl.vrm")
     write_footage(out / "footage.glb", clips)
     (out / "library.xml").write_text(library_xml(ms), encoding="utf-8")
     (out / "README.md").write_text(README, encoding="utf-8")
