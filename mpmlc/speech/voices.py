@@ -34,7 +34,7 @@ FEMALE_DEFAULTS: tuple[tuple[str, int], ...] = (
 MALE_DEFAULTS: tuple[tuple[str, int], ...] = (
     ("en-us+m3", 50), ("en-gb+m2", 45), ("en-us+m1", 40), ("en-gb+m4", 55), ("en-us+m5", 50))
 _FEMALE = re.compile(r"girl|woman|women|female|lady|yuki|\bf\b", re.IGNORECASE)
-_MALE = re.compile(r"\bboy|\bman\b|\bmen\b|\bmale|gentleman|\bm\b", re.IGNORECASE)
+_MALE = re.compile(r"\bboy|\bman\b|\bmen\b|\bmale|gentleman|\bken\b|\bm\b", re.IGNORECASE)
 
 
 @dataclass(frozen=True)
@@ -50,8 +50,8 @@ class Voice:
 def model_sex(model_name: str | None) -> str | None:
     """'female', 'male' or None, from the model's resource name.
 
-    >>> model_sex("girl"), model_sex("Old_Man.glb"), model_sex("robot")
-    ('female', 'male', None)
+    >>> model_sex("girl"), model_sex("Old_Man.glb"), model_sex("ken"), model_sex("robot")
+    ('female', 'male', 'male', None)
     """
     if not model_name:
         return None
