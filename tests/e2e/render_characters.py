@@ -51,6 +51,9 @@ DOCUMENT = """<?xml version="1.0" encoding="UTF-8"?>
 </MPML3D>
 """
 MOMENTS = (0.0, 0.6, 1.2, 1.8, 2.7)
+# the two bundled characters: the girl on her own footage, ken on it retargeted
+KEN_DOCUMENT = DOCUMENT.replace('name="robo" resourcePath="RiggedFigure"',
+                                'name="ken" resourcePath="ken"').replace("robo.", "ken.")
 REAL = os.path.join(REPO, "..", "shared", "real-data", "bvh")
 # two girls on CMU capture (subject 141, "wave hello"): without a rest pose (left), and
 # with one declared at frame 272, where the actor's arms hang (right)
@@ -92,18 +95,20 @@ REST_LIBRARY = """<?xml version="1.0" encoding="UTF-8"?>
 REST_MOMENTS = (0.5, 2.2)
 
 
-def bake_document(folder: str) -> str:
+def bake_document(folder: str, text: str = DOCUMENT) -> str:
     from pathlib import Path
 
     os.makedirs(folder)
+    from mpmlc.bake.options import BakeOptions
     from mpmlc.diagnostics import Sink
-    from mpmlc.pipeline import BakeOptions, FrontOptions, bake
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import bake
 
     shutil.copytree(os.path.join(REPO, "samples", "presentations", "RiggedFigure"),
                     os.path.join(folder, "RiggedFigure"))
     doc = os.path.join(folder, "hello.mpml")
     with open(doc, "w", encoding="utf-8") as f:
-        f.write(DOCUMENT)
+        f.write(text)
     glb = os.path.join(folder, "hello.glb")
     sink = Sink()
     assert bake(Path(doc), FrontOptions(), BakeOptions(Path(glb)), sink) is not None, \
@@ -115,8 +120,10 @@ def bake_rest_document(folder: str) -> str | None:
     """The CMU rest-pose comparison, or None without ../shared/real-data."""
     from pathlib import Path
 
+    from mpmlc.bake.options import BakeOptions
     from mpmlc.diagnostics import Sink
-    from mpmlc.pipeline import BakeOptions, FrontOptions, bake
+    from mpmlc.front.options import FrontOptions
+    from mpmlc.pipeline import bake
 
     if not os.path.isdir(REAL):
         return None
@@ -143,7 +150,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         from e2e_support import client_env
 
-        jobs = [(bake_document(os.path.join(tmp, "hello")), MOMENTS, "hello_frames.png")]
+        jobs = [(bake_document(os.path.join(tmp, "hello")), MOMENTS, "hello_frames.png"),
+                (bake_document(os.path.join(tmp, "ken"), KEN_DOCUMENT), MOMENTS,
+                 "girl_and_ken.png")]
         rest = bake_rest_document(os.path.join(tmp, "rest"))
         if rest is not None:
             jobs.append((rest, REST_MOMENTS, "rest_pose.png"))

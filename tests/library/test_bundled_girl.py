@@ -333,7 +333,7 @@ def test_generator_is_deterministic_and_matches_committed_files(author, tmp_path
     a, b = tmp_path / "a", tmp_path / "b"
     author.build(a)
     author.build(b)
-    for name in ("girl.glb", "footage.glb", "library.xml", "README.md"):
+    for name in ("girl.glb", "girl.vrm", "footage.glb", "library.xml", "README.md"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
         assert (a / name).read_bytes() == (RES / name).read_bytes(), \
             f"{name} drifted from author.py: rerun samples/characters/girl/author.py"

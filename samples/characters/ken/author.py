@@ -41,11 +41,14 @@ from vrm_extension import vrmc_vrm  # noqa: E402
 
 
 def _girl_author():  # type: ignore[no-untyped-def]
+    """samples/characters/girl/author.py as a module (once: the tests may have it)."""
+    if "girl_author" in sys.modules:
+        return sys.modules["girl_author"]
     spec = importlib.util.spec_from_file_location("girl_author", HERE.parent / "girl" /
                                                   "author.py")
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("girl_author", module)
+    sys.modules["girl_author"] = module  # its dataclasses look their module up
     spec.loader.exec_module(module)
     return module
 
