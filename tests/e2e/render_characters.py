@@ -5,7 +5,9 @@
 Bakes a two-agent document (the bundled girl, and the Khronos RiggedFigure with the bone
 map of samples/presentations/RiggedFigure/, © Cesium, CC-BY 4.0) where both play
 `hello`, then renders moments of it (0, 0.6, 1.2, 1.8, 2.7 s) in Blender (headless,
-Workbench; this same file run inside Blender) -> the strip ``hello_frames.png``. With
+Workbench; this same file run inside Blender) -> the strip ``hello_frames.png``; the
+same with the girl and ken (``girl_and_ken.png``), and the shipped models at rest
+(``bundled_models.png``: girl.glb, girl.vrm, ken.vrm). With
 ../shared/real-data present, also ``rest_pose.png``: two girls on CMU capture, resting
 (0.5 s) and waving (2.2 s), without a declared rest pose (the CMU T-pose) and with one.
 """
@@ -95,6 +97,11 @@ REST_LIBRARY = """<?xml version="1.0" encoding="UTF-8"?>
 REST_MOMENTS = (0.5, 2.2)
 
 
+RESOURCES = os.path.join(REPO, "mpmlc", "resources")
+# the files as shipped, at rest: the girl's GLB (her A pose), her VRM and ken's (T-pose)
+MODELS = ("girl/girl.glb", "girl/girl.vrm", "ken/ken.vrm")
+
+
 def bake_document(folder: str, text: str = DOCUMENT) -> str:
     from pathlib import Path
 
@@ -156,11 +163,15 @@ def main() -> None:
         rest = bake_rest_document(os.path.join(tmp, "rest"))
         if rest is not None:
             jobs.append((rest, REST_MOMENTS, "rest_pose.png"))
-        for k, (glb, moments, name) in enumerate(jobs):
+        specs = [{"glb": glb, "out": os.path.join(out, name), "frames": tmp, "fps": 30,
+                  "moments": moments} for glb, moments, name in jobs]
+        specs.append({"models": [os.path.join(RESOURCES, m) for m in MODELS], "frames": tmp,
+                      "out": os.path.join(out, "bundled_models.png"), "fps": 30,
+                      "moments": [0.0] * len(MODELS)})
+        for k, job in enumerate(specs):
             spec = os.path.join(tmp, f"jobs{k}.json")
             with open(spec, "w", encoding="utf-8") as f:
-                json.dump({"glb": glb, "out": os.path.join(out, name), "frames": tmp,
-                           "fps": 30, "moments": moments}, f)
+                json.dump(job, f)
             subprocess.run(["blender", "-b", "--factory-startup", "-P",
                             os.path.abspath(__file__), "--", spec], check=True,
                            env=client_env(shutil.which("blender") or "blender"))
@@ -178,7 +189,17 @@ def blender_main() -> None:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     sc.render.fps = spec["fps"]
-    bpy.ops.import_scene.gltf(filepath=spec["glb"])
+    if "glb" in spec:
+        bpy.ops.import_scene.gltf(filepath=spec["glb"])
+    for k, model in enumerate(spec.get("models", [])):
+        # the importer wants .glb; a VRM is one. Each model in a picture of its own.
+        copy = os.path.join(spec["frames"], f"model{k}.glb")
+        shutil.copy(model, copy)
+        before = set(bpy.data.objects)
+        bpy.ops.import_scene.gltf(filepath=copy)
+        for o in set(bpy.data.objects) - before:
+            o.hide_render = True
+            o["picture"] = k
     cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
     cam.data.lens = 40
     sc.collection.objects.link(cam)
@@ -195,6 +216,9 @@ def blender_main() -> None:
     bpy.ops.mesh.primitive_plane_add(size=6, location=(0, 0, 0))
     paths = []
     for i, t in enumerate(spec["moments"]):
+        for o in bpy.data.objects:
+            if "picture" in o:
+                o.hide_render = o["picture"] != i
         frame = t * spec["fps"]
         sc.frame_set(math.floor(frame), subframe=frame - math.floor(frame))
         path = os.path.join(spec["frames"], f"hello_{i}.png")

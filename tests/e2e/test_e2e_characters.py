@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
+from bake_readback import accessor, load
 from click.testing import CliRunner
 from e2e_support import HERE, REPO, node_client, run_json
 
@@ -55,3 +57,14 @@ def test_a_bake_of_the_girl_and_ken_validates(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     issues = validate(out)
     assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"]
+    # he speaks with his own mouth: his body's morph weights open it, and he blinks
+    gltf, blob = load(out)
+    (mesh_node,) = [i for i, n in enumerate(gltf["nodes"]) if n.get("name") == "ken_body"]
+    names = gltf["meshes"][gltf["nodes"][mesh_node]["mesh"]]["extras"]["targetNames"]
+    anim = gltf["animations"][0]
+    (channel,) = [c for c in anim["channels"]
+                  if c["target"] == {"node": mesh_node, "path": "weights"}]
+    weights = accessor(gltf, blob, anim["samplers"][channel["sampler"]]["output"])
+    weights = np.asarray(weights, dtype=float).reshape(-1, len(names))
+    vowels = [names.index(v) for v in ("aa", "ih", "ou", "ee", "oh")]
+    assert weights[:, vowels].max() > 0.3 and weights[:, names.index("blink")].max() > 0.9
