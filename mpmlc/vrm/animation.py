@@ -3,9 +3,10 @@
 What the file holds (VRMC_vrm_animation-1.0, and what three-vrm-animation reads):
 
 - a node per humanoid bone of the agent's character (VRM 1.0 names), linked as VRM's
-  humanoid hierarchy links them (`bones.PARENT`), at rest in the T-pose (`bones.t_pose`)
-  facing +Z at the origin; `extensions.VRMC_vrm_animation.humanoid.humanBones` names
-  them. A player turns each bone's rotation `q(t)` into a normalized one,
+  humanoid hierarchy links them (`bones.PARENT`), at rest in the T-pose (`bones.t_pose`
+  of the pose the character's file is built in) facing +Z at the origin;
+  `extensions.VRMC_vrm_animation.humanoid.humanBones` names them. A player turns each
+  bone's rotation `q(t)` into a normalized one,
   `W0_parent * q(t) * W0_bone^-1` with the rest world rotations `W0` of this file, so the
   channels hold world rotations of the bake relative to the humanoid parent: the bone
   then points, on any T-posed VRM, where the baked bone points (the rest offset of the
@@ -31,6 +32,7 @@ import pygltflib
 
 from mpmlc.bake.evaluate import BakedTrack
 from mpmlc.bake.gltf_pack import Accessor, Animation, Channel, Node, Scene, pack
+from mpmlc.bake.gltf_writer import placement
 from mpmlc.bake.mouth import has_visemes, jaw_rotations, morph_weights
 from mpmlc.library.humanoid import HumanoidMap, guess_map
 from mpmlc.library.types import Skeleton
@@ -54,8 +56,6 @@ def humanoid_of(skeleton: Skeleton) -> HumanoidMap:
 
 
 def _placement(baked: BakedTrack) -> tuple[np.ndarray, np.ndarray]:
-    from mpmlc.bake.gltf_writer import placement
-
     translation, rotation = placement(baked.track.entity)
     return (np.asarray(translation or (0.0, 0.0, 0.0), dtype=np.float64),
             np.asarray(rotation or (0.0, 0.0, 0.0, 1.0), dtype=np.float64))
