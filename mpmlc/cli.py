@@ -412,7 +412,7 @@ def lint_phases(libraries: tuple[Path, ...], **common: Any) -> None:
 def describe(library: str, **common: Any) -> None:
     """List a motion library's gestures: adverbs, phases, flags, durations (gestures.md).
 
-    LIB is a library.xml, a folder holding one, or a bundled character (`girl`)."""
+    LIB is a library.xml, a folder holding one, or a bundled character (`girl`, `ken`)."""
     from mpmlc.describe import describe as run_describe
     from mpmlc.describe import library_argument
 

@@ -129,16 +129,20 @@ def describe_library(decl: LibraryDecl, picture: Picture | None = None,
 
 
 def library_argument(text: str) -> Path:
-    """A library file, a folder holding library.xml, or a bundled character's name.
+    """A library file, a folder holding library.xml, or a bundled character's name: its
+    library, or for a character without one (ken) the girl's, which it plays.
 
-    >>> library_argument("girl").parts[-2:]
-    ('girl', 'library.xml')
+    >>> library_argument("girl").parts[-2:], library_argument("ken").parts[-2:]
+    (('girl', 'library.xml'), ('girl', 'library.xml'))
     """
     from mpmlc.paths import bundled_resources
 
     path = Path(text)
-    if not path.exists() and (bundled_resources() / text / "library.xml").is_file():
-        return bundled_resources() / text / "library.xml"
+    character = bundled_resources() / text
+    if not path.exists() and "/" not in text and "\\" not in text and text not in (".", "..") \
+            and (character / f"{text}.glb").is_file():
+        own = character / "library.xml"
+        return own if own.is_file() else bundled_resources() / "girl" / "library.xml"
     return path / "library.xml" if path.is_dir() else path
 
 

@@ -45,3 +45,14 @@ def test_glb_is_the_vrm_without_its_extension() -> None:
     # a joint above the hips: not the girl's joint tree, so he is retargeted, not replayed
     names = [glb["nodes"][j]["name"] for j in glb["skins"][0]["joints"]]
     assert names[:2] == ["Root", "hips"] and len(names) == 53
+
+
+def test_describe_ken_lists_the_gestures_he_plays() -> None:
+    from click.testing import CliRunner
+
+    from mpmlc.cli import main
+
+    result = CliRunner().invoke(main, ["describe", "ken"])
+    assert result.exit_code == 0, result.output
+    for gesture in ("hello", "beat", "show_size", "point", "fold_arms", "shrug"):
+        assert f"`{gesture}`" in result.output
