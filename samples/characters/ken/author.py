@@ -187,8 +187,8 @@ def head_parts() -> list[Part]:
 def body_parts() -> list[Part]:
     parts = [
         ellipsoid("hips", "trousers", (0.0, 1.02, 0.0), np.eye(3), (0.16, 0.11, 0.11), 22, 14),
-        ellipsoid("spine", "shirt", (0.0, 1.14, 0.0), np.eye(3), (0.15, 0.12, 0.105), 22, 14),
-        ellipsoid("chest", "shirt", (0.0, 1.27, 0.008), np.eye(3), (0.17, 0.13, 0.115), 22, 14),
+        ellipsoid("spine", "shirt", (0.0, 1.15, 0.0), np.eye(3), (0.152, 0.135, 0.105), 22, 14),
+        ellipsoid("chest", "shirt", (0.0, 1.28, 0.008), np.eye(3), (0.175, 0.145, 0.117), 22, 14),
         ellipsoid("upperChest", "shirt", (0.0, 1.40, 0.0), np.eye(3), (0.205, 0.115, 0.115),
                   22, 14),
         frustum("hips", "leather", 1.075, 0.158, 1.03, 0.162, 0.7),  # belt
