@@ -353,30 +353,55 @@ def test_gltf_nodes_that_are_each_others_child_are_lp002(tmp_path: Path) -> None
 
 # --- hangs and memory (real processes) -----------------------------------------------
 
+# Linux counts the resident set of the process a child is forked from into the child's
+# ru_maxrss (exec keeps the high-water mark of the mm it replaces): forked from this test
+# run, hundreds of MB late in the suite, mpmlc would seem to use as much. So a small
+# launcher forks it and writes its peak (kB) to a file.
+_LAUNCH = ("import os, subprocess, sys\n"
+           "child = subprocess.Popen(sys.argv[2:])\n"
+           "_, status, usage = os.wait4(child.pid, 0)\n"
+           "with open(sys.argv[1], 'w') as f:\n"
+           "    f.write(str(usage.ru_maxrss))\n"
+           "sys.exit(os.waitstatus_to_exitcode(status) % 256)\n")
+
+
 def run_process(args: list[str], timeout: float) -> tuple[int, str, float, float]:
     """(exit code, stderr, seconds, peak resident MB) of `python -m mpmlc ARGS`."""
+    import signal
+    import tempfile
     import threading
 
+    fd, peak_file = tempfile.mkstemp(suffix=".maxrss")
+    os.close(fd)
     started = time.monotonic()
-    process = subprocess.Popen([sys.executable, "-m", "mpmlc", *args, "--no-color"],
+    process = subprocess.Popen([sys.executable, "-c", _LAUNCH, peak_file, sys.executable, "-m",
+                                "mpmlc", *args, "--no-color"],
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                               env={**os.environ, "COLUMNS": "200"})
+                               env={**os.environ, "COLUMNS": "200"}, start_new_session=True)
     assert process.stderr is not None
-    timer = threading.Timer(timeout, process.kill)
+    timer = threading.Timer(timeout, os.killpg, (process.pid, signal.SIGKILL))
     timer.start()
     try:
         with process.stderr:
             stderr = process.stderr.read().decode()
-        # wait4 gives this child's own peak resident set (kB on Linux), not the largest
-        # of every child the test run has had
-        _, status, usage = os.wait4(process.pid, 0)
+        process.wait()
     finally:
         timer.cancel()
-    process.returncode = os.waitstatus_to_exitcode(status)
+        peak = Path(peak_file).read_text()
+        os.unlink(peak_file)
     seconds = time.monotonic() - started
     if process.returncode == -9 and seconds >= timeout:
         pytest.fail(f"{args[0]} still running after {timeout} s")
-    return process.returncode, stderr, seconds, usage.ru_maxrss / 1024
+    return process.returncode, stderr, seconds, int(peak or 0) / 1024
+
+
+def test_the_peak_is_mpmlc_s_own_not_the_test_run_s() -> None:
+    ballast = bytearray(300 * 1024 * 1024)
+    ballast[::4096] = b"\1" * len(ballast[::4096])  # resident, not just reserved
+    code, stderr, _seconds, peak = run_process(["describe", "girl"], timeout=60)
+    assert code == 0, stderr
+    assert peak < 150, peak  # it was the test run's size: more than 300 MB
+    del ballast
 
 
 def signalling_storm(tasks: int, per_task: int, wait: float = 0.001) -> str:
