@@ -221,7 +221,7 @@ def _timeline_flags(func: F) -> F:
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path),
                 shell_complete=_complete_mpml)
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
-              help="The glTF to write: .glb (binary) or .gltf (embedded buffer); one FILE.")
+              help="The file to write: .glb, .gltf (embedded buffer) or .vrm; one FILE.")
 @click.option("--out-dir", type=click.Path(file_okay=False, path_type=Path),
               help="Bake every FILE into DIR/NAME.glb (made if missing); one line per "
                    "failure, exit status the worst.")
@@ -264,8 +264,8 @@ def bake(files: tuple[Path, ...], output: Path | None, out_dir: Path | None,
                    FrontOptions(tuple(resource_dirs)))
     if output is None:
         raise click.UsageError("give -o OUT for one FILE, or --out-dir DIR")
-    if output.suffix.lower() not in (".glb", ".gltf"):
-        raise click.BadParameter(f"'{output}' must end in .glb or .gltf", param_hint="-o")
+    if output.suffix.lower() not in (".glb", ".gltf", ".vrm"):
+        raise click.BadParameter(f"'{output}' must end in .glb, .gltf or .vrm", param_hint="-o")
     if audio is not None and audio.suffix.lower() != ".wav":
         raise click.BadParameter(f"'{audio}' must end in .wav", param_hint="--audio")
     file = files[0]

@@ -84,7 +84,7 @@ def entity_bodies(document: Document, libraries: dict[Path, Library],
             continue
         library = libraries[entity.library_path]
         model = entity.model_path
-        if model is None or model.suffix.lower() not in (".glb", ".gltf") or \
+        if model is None or model.suffix.lower() not in (".glb", ".gltf", ".vrm") or \
                 same_file(model, library.skeleton.source):
             continue
         named = entity.resource_path is not None or any(r.type == "model"

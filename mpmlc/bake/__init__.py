@@ -50,8 +50,9 @@ def bake_size(frames: int, joints: list[int]) -> tuple[int, int]:
 
 def _check_options(options: BakeOptions, sink: Sink) -> bool:
     span = Span(str(options.output))
-    if options.output.suffix.lower() not in (".glb", ".gltf"):
-        sink.error(codes.BAD_OUTPUT_NAME, f"'{options.output}' must end in .glb or .gltf", span)
+    if options.output.suffix.lower() not in (".glb", ".gltf", ".vrm"):
+        sink.error(codes.BAD_OUTPUT_NAME, f"'{options.output}' must end in .glb, .gltf or "
+                   ".vrm", span)
         return False
     if options.audio is not None and options.audio.suffix.lower() != ".wav":
         sink.error(codes.BAD_AUDIO_NAME, f"'{options.audio}' must end in .wav",
@@ -65,6 +66,29 @@ def _check_options(options: BakeOptions, sink: Sink) -> bool:
         sink.error(codes.BAD_OPTION,
                    f"--tolerance must be between 0 and 0.5 rad, not {options.tolerance}")
         return False
+    return True
+
+
+def _check_avatars(timeline: Timeline, options: BakeOptions, sink: Sink) -> bool:
+    """A .vrm is one VRM avatar's file (S267 otherwise); in a glTF scene the first VRM
+    avatar keeps its file, any other one is written as a plain body (S268)."""
+    avatars = [t for t in timeline.tracks if t.library.skeleton.avatar is not None]
+    if options.output.suffix.lower() == ".vrm" and (len(timeline.tracks) != 1 or not avatars):
+        names = ", ".join(
+            f"{t.entity.name} ({(t.library.skeleton.source or Path('?')).name}"
+            f"{'' if t.library.skeleton.avatar is not None else ': not a VRM'})"
+            for t in timeline.tracks)
+        sink.error(codes.VRM_OUTPUT_NOT_VRM, f"'{options.output}': a .vrm is the file of "
+                   f"one VRM avatar, and this presentation animates {names}",
+                   Span(str(options.output)),
+                   hint="bake to .glb (it keeps a VRM avatar's content too), or give the "
+                        "one agent a .vrm model (docs/characters.md, VRM avatars)")
+        return False
+    for track in avatars[1:]:
+        sink.note(codes.VRM_CONTENT_DROPPED, f"{track.entity.name}: only the first VRM avatar "
+                  f"of a bake keeps its file; {avatars[0].entity.name}'s does, this one is "
+                  "written as a plain body (material factors, no textures or VRM extensions)",
+                  track.entity.span, hint="bake each VRM avatar into a file of its own")
     return True
 
 
@@ -104,11 +128,20 @@ def render_outputs(timeline: Timeline, options: BakeOptions,
 
     baked = iter_timeline(timeline, options.fps, options.secondary,
                               lambda f: step(0.75 * f))
-    scene = build_scene(timeline, baked, options.fps, options.tolerance, __version__)
+    suffix = options.output.suffix.lower()
+    scene = build_scene(timeline, baked, options.fps, options.tolerance, __version__,
+                        vrm_frame=suffix == ".vrm")
     step(0.85)
     gltf, blob = pack(scene)
     _mask_gltf(gltf, secrets)
-    data = to_glb(gltf, blob) if options.output.suffix.lower() == ".glb" else to_gltf(gltf, blob)
+    if scene.base is not None:  # the VRM avatar's own file, with the animation added
+        from mpmlc.bake.avatar import document_bytes, merged_document
+        from mpmlc.bake.gltf_pack import json_dict
+
+        doc, joined = merged_document(scene.base, json_dict(gltf), blob)
+        data = document_bytes(doc, joined, binary=suffix != ".gltf")
+    else:
+        data = to_glb(gltf, blob) if suffix == ".glb" else to_gltf(gltf, blob)
     step(0.95)
     files: list[tuple[Path, bytes]] = [(options.output, data)]
     if options.trace is not None:
@@ -151,6 +184,8 @@ def bake_timeline(timeline: Timeline, options: BakeOptions, sink: Sink,
                    f"above the limits of {MAX_BAKE_BYTES / 2**30:g} GB and "
                    f"{MAX_OUTPUT_BYTES / 2**20:,.0f} MB",
                    hint="lower --fps, or bake a shorter presentation")
+        return False
+    if not _check_avatars(timeline, options, sink):
         return False
     from mpmlc.bake.gltf_writer import lip_sync
 

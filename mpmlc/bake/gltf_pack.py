@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 import pygltflib
 
+from mpmlc.vrm.avatar import VrmAvatar
+
 _COMPONENT = {np.dtype(np.float32): pygltflib.FLOAT,
               np.dtype(np.uint16): pygltflib.UNSIGNED_SHORT,
               np.dtype(np.uint32): pygltflib.UNSIGNED_INT,
@@ -109,6 +111,7 @@ class Scene:
     animations: list[Animation]
     extras: dict[str, Any] | None = None
     generator: str = "mpmlc"
+    base: VrmAvatar | None = None  # the VRM avatar whose file the output keeps (bake/avatar.py)
 
 
 class _Indexer:
@@ -297,6 +300,12 @@ def _json_bytes(gltf: pygltflib.GLTF2) -> bytes:
     data = pygltflib.delete_empty_keys(_asdict(gltf))
     return json.dumps(data, cls=pygltflib.JsonEncoder, separators=(",", ":"),
                       allow_nan=False).encode("utf-8")
+
+
+def json_dict(gltf: pygltflib.GLTF2) -> dict[str, Any]:
+    """The document as the JSON dict `to_glb` would write (a fresh copy)."""
+    result: dict[str, Any] = json.loads(_json_bytes(gltf))
+    return result
 
 
 def to_glb(gltf: pygltflib.GLTF2, blob: bytes) -> bytes:

@@ -28,6 +28,13 @@ from typing import Any
 import numpy as np
 import pygltflib
 
+from mpmlc.bake.avatar import (
+    LIP_SYNC,
+    expression_weights,
+    proxy,
+    root_in_parent,
+    scene_roots,
+)
 from mpmlc.bake.evaluate import BakedTrack
 from mpmlc.bake.figure import capsule_figure
 from mpmlc.bake.gltf_pack import (
@@ -53,6 +60,7 @@ from mpmlc.front.model import Entity
 from mpmlc.library.types import MaterialData, Skeleton, SkinnedMesh
 from mpmlc.motion import quat
 from mpmlc.timeline.types import EntityTrack, Timeline
+from mpmlc.vrm.avatar import VrmAvatar
 
 _STILL = 1e-7  # radians / metres: a channel that never leaves rest by more is not written
 _COARSE_STEP = 16  # frames between the first look at each joint's angle from rest
@@ -168,10 +176,12 @@ def body_mesh(baked: BakedTrack) -> SkinnedMesh:
 
 
 def lip_sync(track: EntityTrack) -> str | None:
-    """How the track's character moves its mouth: "morph" (viseme targets), "jaw", or
-    None (neither; the bake notes it, G506)."""
+    """How the track's character moves its mouth: "morph" (viseme targets, or a VRM
+    avatar's aa, ih, ou, ee, oh expressions), "jaw", or None (neither; the bake notes
+    it, G506)."""
     skeleton = track.library.skeleton
-    if has_visemes(skeleton.mesh):
+    if has_visemes(skeleton.mesh) or (skeleton.avatar is not None
+                                      and skeleton.avatar.info.mouth()):
         return "morph"
     return "jaw" if jaw_joint(skeleton) is not None else None
 
@@ -192,10 +202,12 @@ class _Times:
 
 
 def build_channels(baked: BakedTrack, joints: list[Node], times: _Times,
-                   tolerance: float) -> list[Channel]:
-    """Rotation channels of the joints that move, and the root translation if it moves."""
+                   tolerance: float, rest: np.ndarray | None = None,
+                   rest_root: np.ndarray | None = None) -> list[Channel]:
+    """Rotation channels of the joints that move, and the root translation if it moves
+    (from the skeleton's rest, or from `rest` (J, 4) and `rest_root` (3,) when given)."""
     skeleton = baked.skeleton
-    rest = quat.normalize(skeleton.rest_rotations)
+    rest = quat.normalize(skeleton.rest_rotations if rest is None else rest)
     rotations = baked.rotations
     # a joint that is its rest rotation bit for bit in every frame has angle 0 (q^-1 q
     # has an exactly zero vector part): only the others need the angle
@@ -229,7 +241,8 @@ def build_channels(baked: BakedTrack, joints: list[Node], times: _Times,
             data, key_times = np.ascontiguousarray(every[:, c]), every_times
         channels.append(Channel(joints[j], "rotation", key_times, Accessor(data, "VEC4")))
     root = skeleton.root
-    offset = np.linalg.norm(baked.root_translation - skeleton.rest_translations[root], axis=-1)
+    still = skeleton.rest_translations[root] if rest_root is None else rest_root
+    offset = np.linalg.norm(baked.root_translation - still, axis=-1)
     if np.max(offset, initial=0.0) > _STILL:
         lever = max(float(skeleton.limb_lengths[root]), 0.05)
         keep = (reduce_translation_keys(baked.times, baked.root_translation, tolerance * lever)
@@ -247,21 +260,79 @@ def timeline_extras(timeline: Timeline, fps: float, version: str) -> dict[str, A
                       "captions": captions_json(timeline)}}
 
 
+def _placed(entity: Entity, avatar: VrmAvatar | None
+            ) -> tuple[tuple[float, float, float] | None, tuple[float, float, float, float] | None]:
+    """The entity's placement, turned half a turn about +Y for a VRM 0.x avatar (0.x
+    faces -Z; every other body faces +Z)."""
+    translation, rotation = placement(entity)
+    if avatar is None or not avatar.info.faces_minus_z:
+        return translation, rotation
+    turn = quat.multiply(np.asarray(rotation or (0.0, 0.0, 0.0, 1.0)),
+                         np.array([0.0, 1.0, 0.0, 0.0]))
+    return translation, (float(turn[0]), float(turn[1]), float(turn[2]), float(turn[3]))
+
+
+def _avatar_entity(timeline: Timeline, entry: BakedTrack, times: _Times, tolerance: float,
+                   vrm_frame: bool) -> tuple[Node, list[Node], list[Channel]]:
+    """A VRM avatar's entity node, the proxies of its skinned meshes (scene roots) and its
+    channels, aimed at the avatar's own nodes (bake/avatar.py). In a .vrm
+    (`vrm_frame`) the avatar stays where VRM puts it; in a glTF scene the entity's node
+    places it, and turns a VRM 0.x avatar (which faces -Z) to face +Z like every body."""
+    skeleton, entity = entry.skeleton, entry.track.entity
+    avatar = skeleton.avatar
+    assert avatar is not None
+    joints = [proxy(n, name) for n, name in zip(avatar.joint_nodes, skeleton.names)]
+    root = skeleton.root
+    rotations, root_translation = root_in_parent(avatar, entry.rotations,
+                                                 entry.root_translation, root)
+    # channels wherever the pose leaves the file's own rest (its nodes keep that rest)
+    rest = np.array(skeleton.bind, dtype=np.float64, copy=True)
+    rest[root] = avatar.root_local[1]
+    mouth = avatar.info.mouth()
+    if not mouth:  # lip sync by the jaw, where there is one
+        rotations = jaw_rotations(timeline, entity.name, skeleton, entry.times, rotations)
+    channels = build_channels(replace(entry, rotations=rotations,
+                                      root_translation=root_translation),
+                              joints, times, tolerance, rest, np.asarray(avatar.root_local[0]))
+    weights = morph_weights(timeline, entity.name, LIP_SYNC, entry.times)
+    every = times.get(np.arange(entry.times.shape[0]))
+    for mesh_node, w in expression_weights(avatar, {n: weights[:, k] for k, n in
+                                                    enumerate(LIP_SYNC)}).items():
+        channels.append(morph_weights_channel(proxy(mesh_node), every, w))
+    skinned, others = scene_roots(avatar)
+    translation, rotation = (None, None) if vrm_frame else _placed(entity, avatar)
+    node = Node(name=entity.name, translation=translation, rotation=rotation,
+                children=[] if vrm_frame else [proxy(r) for r in others],
+                extras={"mpmlc": entity_metadata(entity)})
+    return node, [proxy(r) for r in (skinned + others if vrm_frame else skinned)], channels
+
+
 def build_scene(timeline: Timeline, baked: Iterable[BakedTrack], fps: float, tolerance: float,
-                version: str) -> Scene:
+                version: str, vrm_frame: bool = False) -> Scene:
     """Every entity's nodes, meshes and skins, and the one animation. `baked` may be a
     generator (evaluate.iter_timeline): each track is dropped once its float32 channels
-    are built, before the next one is evaluated."""
+    are built, before the next one is evaluated. The first VRM avatar keeps its own file
+    (`Scene.base`); `vrm_frame`: the output is that avatar's .vrm."""
     roots: list[Node] = []
     bodies: list[Node] = []
     channels: list[Channel] = []
     times: _Times | None = None
+    base: VrmAvatar | None = None
     tracks = iter(baked)
     while (entry := next(tracks, None)) is not None:
         times = times or _Times(entry.times)
         entity = entry.track.entity
+        if entry.skeleton.avatar is not None and base is None:
+            base = entry.skeleton.avatar
+            node, extra_roots, own = _avatar_entity(timeline, entry, times, tolerance,
+                                                    vrm_frame)
+            roots.append(node)
+            bodies.extend(extra_roots)
+            channels.extend(own)
+            del entry
+            continue
         joints = build_joints(entry.skeleton)
-        translation, rotation = placement(entity)
+        translation, rotation = _placed(entity, entry.skeleton.avatar)
         roots.append(Node(name=entity.name, translation=translation, rotation=rotation,
                           children=[joints[entry.skeleton.root]],
                           extras={"mpmlc": entity_metadata(entity)}))
@@ -285,4 +356,4 @@ def build_scene(timeline: Timeline, baked: Iterable[BakedTrack], fps: float, tol
     return Scene(name="presentation", roots=roots + bodies,
                  animations=[Animation("presentation", channels)],
                  extras=timeline_extras(timeline, fps, version),
-                 generator=f"mpmlc {version}")
+                 generator=f"mpmlc {version}", base=base)

@@ -169,6 +169,28 @@ TEXTURES_DROPPED: Final = _code(
     "the textures of an entity's model are not carried into the bake (their factors are)")
 UNUSED_PERCEPTION: Final = _code(
     "S260", "unused-perception", NOTE, "a perception that no task starts on")
+VRM_UNREADABLE: Final = _code(
+    "S261", "vrm-unreadable", ERROR, "a .vrm model that is not a readable binary glTF")
+VRM_NO_HUMANOID: Final = _code(
+    "S262", "vrm-no-humanoid", ERROR,
+    "a .vrm model without a VRM extension (VRMC_vrm or VRM) or without its humanoid")
+VRM_MISSING_BONE: Final = _code(
+    "S263", "vrm-missing-bone", ERROR, "a VRM humanoid that lacks a bone VRM requires")
+VRM_BAD_BONE: Final = _code(
+    "S264", "vrm-bad-bone", ERROR,
+    "a VRM humanoid bone with a node index out of range, an unknown name, or given twice")
+VRM_MIXED_VERSIONS: Final = _code(
+    "S265", "vrm-mixed-versions", ERROR,
+    "a VRM file that mixes VRM 0.x and VRM 1.0 (both extensions, or one's layout in the other)")
+VRM_BAD_EXPRESSION: Final = _code(
+    "S266", "vrm-bad-expression", ERROR,
+    "a VRM expression bound to a node, mesh or morph target that does not exist")
+VRM_OUTPUT_NOT_VRM: Final = _code(
+    "S267", "vrm-output-not-vrm", ERROR,
+    "-o x.vrm for a presentation that does not animate exactly one VRM avatar")
+VRM_CONTENT_DROPPED: Final = _code(
+    "S268", "vrm-content-dropped", NOTE,
+    "a second VRM avatar in one bake is written as a plain glTF body (factors, no textures)")
 # --- T3xx: the timeline --------------------------------------------------------------------
 MAX_DURATION: Final = _code("T300", "max-duration", ERROR, "the timeline runs past --max-duration")
 PERCEPTION_STORM: Final = _code(

@@ -301,7 +301,7 @@ class Builder(ActionBuilder):
                             "every resource folder", span,
                             hint="put the file beside the document or in a --resources folder")
         else:
-            shape = ("<name>/<name>.glb, <name>.glb or .gltf" if kind == "model"
+            shape = ("<name>/<name>.glb, <name>.glb, .gltf or .vrm" if kind == "model"
                      else "<name>/library.xml or <name>.xml")
             self.sink.error(codes.UNRESOLVED_RESOURCE, f"the {what} '{value}' is not found", span,
                             hint=(f"looked for {shape} in " if resolve.is_bare(value)

@@ -1,7 +1,8 @@
 """`validate` checks an entity's model as a body: its bone map and its humanoid bones.
 
 Without numpy or pygltflib: the joint names come from the glTF JSON (the first skin's
-joints) and a BVH skeleton's hierarchy lines. A model the entity names must map the
+joints) and a BVH skeleton's hierarchy lines; a .vrm's humanoid is checked by
+`mpmlc.vrm.read` (S26x). A model the entity names must map the
 required humanoid bones (its sidecar `<stem>.bones.xml`, LP004 for its mistakes, over
 the guess; S254 otherwise), unless it rigs the library's own skeleton (the same joint
 names), which plays by name. The bake checks the same again with the whole model.
@@ -61,6 +62,13 @@ def check_model(entity: Entity, library: LibraryDecl | None, sink: Sink) -> None
     from mpmlc.library.bonemap import humanoid_map, read_sidecar, sidecar_path
 
     model = entity.model_path
+    if model is not None and model.suffix.lower() == ".vrm":
+        from mpmlc.vrm.read import read_vrm_file
+
+        # the humanoid is the file's: its S26x errors now, the rest at the bake
+        read_vrm_file(model, sink, next((r.span for r in entity.resources
+                                         if r.type == "model"), entity.span))
+        return
     if model is None or model.suffix.lower() not in (".glb", ".gltf"):
         return
     names = gltf_joint_names(model)

@@ -2,8 +2,8 @@
 
 Roots, in order: the document's folder, each `--resources DIR`, the folder bundled with
 mpmlc. A bare name (no slash, no extension) is looked up case-insensitively as a
-character folder ROOT/<name>/<name>.glb|.gltf (motions: ROOT/<name>/library.xml) or a
-file ROOT/<name>.glb|.gltf (motions: ROOT/<name>.xml). A path is joined to each root and
+character folder ROOT/<name>/<name>.glb|.gltf|.vrm (motions: ROOT/<name>/library.xml) or a
+file ROOT/<name>.glb|.gltf|.vrm (motions: ROOT/<name>.xml). A path is joined to each root and
 must stay inside it once symlinks are resolved; one that leaves every root is refused.
 """
 
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from mpmlc.paths import name_too_long
 
-MODEL_SUFFIXES = (".glb", ".gltf")
+MODEL_SUFFIXES = (".glb", ".gltf", ".vrm")
 
 
 @dataclass(frozen=True)

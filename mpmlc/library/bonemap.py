@@ -111,6 +111,26 @@ def humanoid_map(names: Sequence[str], decl: BoneMapDecl | None, sink: Sink, spa
     unmapped. `label` names the skeleton in messages; `how_to_map` tells where a map
     for it goes; `code` is the code of a required bone left unmapped (S254 for a model
     without a bone map of its own)."""
+    explicit = explicit_bones(names, decl, sink, label)
+    if explicit is None:
+        return None
+    result = merged(explicit, guess_map(names))
+    missing = result.missing(REQUIRED)
+    if missing:
+        at = decl.span if decl is not None else span
+        example = "".join(f'<Bone humanoid="{b}" joint="..."/>' for b in missing[:2])
+        sink.error(code, f"{label}: the required humanoid bone(s) {', '.join(missing)} "
+                   f"are not mapped (by {result.how})", at,
+                   hint=f"{how_to_map}, e.g. {example}; its joints: "
+                        f"{', '.join(names[:12])}{' ...' if len(names) > 12 else ''}")
+        return None
+    return result
+
+
+def explicit_bones(names: Sequence[str], decl: BoneMapDecl | None, sink: Sink,
+                   label: str) -> dict[str, int] | None:
+    """What a bone map says, checked against the joint `names`: humanoid bone -> joint
+    index; None with LP004 diagnostics for its mistakes."""
     explicit: dict[str, int] = {}
     where: dict[str, Span] = {}
     joint_of: dict[str, str] = {}
@@ -147,16 +167,4 @@ def humanoid_map(names: Sequence[str], decl: BoneMapDecl | None, sink: Sink, spa
         where[entry.humanoid] = entry.humanoid_span
         joint_of[entry.joint] = entry.humanoid
         explicit[entry.humanoid] = index[entry.joint]
-    if not ok:
-        return None
-    result = merged(explicit, guess_map(names))
-    missing = result.missing(REQUIRED)
-    if missing:
-        at = decl.span if decl is not None else span
-        example = "".join(f'<Bone humanoid="{b}" joint="..."/>' for b in missing[:2])
-        sink.error(code, f"{label}: the required humanoid bone(s) {', '.join(missing)} "
-                   f"are not mapped (by {result.how})", at,
-                   hint=f"{how_to_map}, e.g. {example}; its joints: "
-                        f"{', '.join(names[:12])}{' ...' if len(names) > 12 else ''}")
-        return None
-    return result
+    return explicit if ok else None

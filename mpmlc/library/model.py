@@ -25,9 +25,15 @@ from mpmlc.motion.retarget import DegenerateBody, RetargetPlan, Skel, plan_retar
 
 
 def read_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
-    """The model's skeleton with its mesh (no humanoid map yet); None with S254."""
+    """The model's skeleton with its mesh (no humanoid map yet); None with S254. A .vrm
+    comes with its humanoid map and its whole file (mpmlc.vrm.body); None with S26x."""
     from mpmlc.library.gltf_footage import open_gltf
     from mpmlc.library.skeleton import skeleton_from_gltf
+
+    if path.suffix.lower() == ".vrm":
+        from mpmlc.vrm.body import read_vrm_model
+
+        return read_vrm_model(path, sink, span)
 
     local = Sink()
     gf = open_gltf(path, local, span, path.name)
@@ -59,8 +65,8 @@ def load_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
     """The model's skeleton with its mesh and humanoid map; None with S254 (or LP004 in
     its bone map) when it cannot be a body."""
     skeleton = read_model(path, sink, span)
-    if skeleton is None:
-        return None
+    if skeleton is None or skeleton.humanoid is not None:  # a VRM maps itself
+        return skeleton
     return with_map(skeleton, path, sink, span)
 
 

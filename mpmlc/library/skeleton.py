@@ -151,7 +151,7 @@ def _skin(gf: GltfFile, skin_index: int, sink: Sink, span: Span, label: str) -> 
     rotations[0] = quat.multiply(qa, rotations[0])
     positions = rest_positions(parents, translations, rotations)
     remap = np.array([position[j] for j in joints], dtype=np.int64)  # skin index -> ours
-    mesh = _mesh(gf, skin_index, skin, remap, len(order))
+    mesh = skin_mesh(gf, skin_index, skin, remap, len(order))
     return Skeleton(names, parents, translations, rotations,
                     limb_lengths(parents, positions), mesh, gf.path)
 
@@ -199,8 +199,8 @@ def _material(gf: GltfFile, index: Any) -> MaterialData:
         alpha_cutoff=(number(m.alphaCutoff, 0.5) if m.alphaMode == "MASK" else None))
 
 
-def _mesh(gf: GltfFile, skin_index: int, skin: object, remap: np.ndarray,
-          count: int) -> SkinnedMesh | None:
+def skin_mesh(gf: GltfFile, skin_index: int, skin: object, remap: np.ndarray,
+              count: int) -> SkinnedMesh | None:
     """Every triangle primitive of every mesh node bound to the skin, one part each
     (with its material), in node and primitive order."""
     nodes = gf.doc.nodes or []

@@ -17,6 +17,7 @@ from mpmlc.library.footage import Footage
 from mpmlc.library.humanoid import HumanoidMap
 from mpmlc.motion.blend import SampleTrack
 from mpmlc.motion.shepard import shepard_weights
+from mpmlc.vrm.avatar import VrmAvatar
 
 
 @dataclass(frozen=True)
@@ -80,7 +81,8 @@ class Skeleton:
     metres (motion.md section 1); bind_rotations (J, 4): the pose the file's skeleton is
     built in (what retargeting compares), when a declared rest pose or a retargeted one
     differs from it (None: the same as rest_rotations); humanoid: which joint plays each
-    humanoid bone, once known.
+    humanoid bone, once known; avatar: the VRM file's own content when the skeleton is a
+    VRM avatar's (the bake keeps it and adds the animation).
     """
 
     names: tuple[str, ...]
@@ -92,6 +94,7 @@ class Skeleton:
     source: Path | None = None
     bind_rotations: np.ndarray | None = None
     humanoid: HumanoidMap | None = None
+    avatar: VrmAvatar | None = None
 
     @property
     def bind(self) -> np.ndarray:
