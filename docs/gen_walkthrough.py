@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGET = ROOT / "docs" / "architecture.md"
 SAMPLE = ROOT / "docs" / "tutorial" / "01_hello.mpml"
 PACKAGES = ("diagnostics", "front", "library", "speech", "timeline", "motion", "bake",
-            "inspect", "preview")
+            "inspect", "preview", "vrm")
 FRAME_TIME = 1.0  # seconds: the frame whose pose is shown
 
 
@@ -374,6 +374,11 @@ before the tests; both must report nothing.
   (`estimate.py`), the mixer of the audio track (`mixer.py`) and the visemes
   (`visemes.py`). The scheduler asks it how long a `speak` lasts; the bake mixes the audio
   and moves the mouths (`bake/audio.py`, `bake/mouth.py`). docs/speech.md describes it.
+- `mpmlc/vrm/` (beside the library stage): VRM avatars. `vrm/read.py` reads a .vrm's
+  humanoid, expressions and look-at without numpy (so `validate` checks them too),
+  `vrm/body.py` makes the avatar a body for `library/model.py`, and the skeleton carries
+  the whole file (`vrm/avatar.py`'s `VrmAvatar`); the bake keeps that file as it is and
+  adds the animation behind it (`bake/avatar.py`). docs/characters.md describes it.
 - `mpmlc/preview/` is not a stage but a second caller of `pipeline.py` beside `cli.py`:
   `mpmlc preview` bakes through `pipeline.bake` into a private folder, serves the bytes
   and a three.js page (`preview/static/`, three.js vendored), and re-bakes on saves; it

@@ -287,7 +287,7 @@ HAND_INSIDE: Final = _code(
 OUTPUT_UNWRITABLE: Final = _code(
     "G500", "output-unwritable", ERROR, "the output file cannot be written")
 BAD_OUTPUT_NAME: Final = _code(
-    "G501", "bad-output-name", ERROR, "an output path that is not .glb or .gltf")
+    "G501", "bad-output-name", ERROR, "an output path that is not .glb, .gltf or .vrm")
 NOTHING_TO_BAKE: Final = _code(
     "G502", "nothing-to-bake", ERROR, "no human entity with a skeleton to animate")
 BAD_OPTION: Final = _code(
