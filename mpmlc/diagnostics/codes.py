@@ -191,6 +191,14 @@ VRM_OUTPUT_NOT_VRM: Final = _code(
 VRM_CONTENT_DROPPED: Final = _code(
     "S268", "vrm-content-dropped", NOTE,
     "a second VRM avatar in one bake is written as a plain glTF body (factors, no textures)")
+ONE_AGENT_OUTPUT: Final = _code(
+    "S270", "one-agent-output", ERROR,
+    "a .vrma holds one agent and the document animates several: --entity chooses one")
+UNKNOWN_OUTPUT_ENTITY: Final = _code(
+    "S271", "unknown-output-entity", ERROR, "--entity names no animated entity of the document")
+VRMA_NO_HUMANOID: Final = _code(
+    "S272", "vrma-no-humanoid", ERROR,
+    "a .vrma of an agent whose character has no humanoid hips bone")
 # --- T3xx: the timeline --------------------------------------------------------------------
 MAX_DURATION: Final = _code("T300", "max-duration", ERROR, "the timeline runs past --max-duration")
 PERCEPTION_STORM: Final = _code(
@@ -287,7 +295,7 @@ HAND_INSIDE: Final = _code(
 OUTPUT_UNWRITABLE: Final = _code(
     "G500", "output-unwritable", ERROR, "the output file cannot be written")
 BAD_OUTPUT_NAME: Final = _code(
-    "G501", "bad-output-name", ERROR, "an output path that is not .glb, .gltf or .vrm")
+    "G501", "bad-output-name", ERROR, "an output path that is not .glb, .gltf, .vrm or .vrma")
 NOTHING_TO_BAKE: Final = _code(
     "G502", "nothing-to-bake", ERROR, "no human entity with a skeleton to animate")
 BAD_OPTION: Final = _code(

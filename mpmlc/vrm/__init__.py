@@ -1,2 +1,3 @@
-"""VRM avatars (VRM 1.0 `VRMC_vrm` and VRM 0.x `VRM`): reading them as an entity's model,
-and writing VRM Animation. Each module says what it does; nothing is imported here."""
+"""VRM: avatars in (`read`, `body`, `avatar`: a .vrm as an entity's model), VRM Animation
+out (`animation`), and what both share (`bones`: the VRM 1.0 humanoid names and
+hierarchy, the T-pose)."""

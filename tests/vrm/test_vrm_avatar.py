@@ -49,13 +49,14 @@ def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return here
 
 
-def bake(folder: Path, model: str, out: str, place: str = "", other: str = ""
-         ) -> tuple[int, str, Path]:
+def bake(folder: Path, model: str, out: str, place: str = "", other: str = "",
+         entity: str | None = None) -> tuple[int, str, Path]:
     doc = folder / f"{Path(out).stem}.mpml"
     doc.write_text(DOCUMENT.format(model=model, place=place, other=other), encoding="utf-8")
     target = folder / out
+    choose = ["--entity", entity] if entity else []
     result = CliRunner().invoke(main, ["bake", str(doc), "-o", str(target), "--tolerance", "0",
-                                       "-v", "--format", "json"])
+                                       "-v", "--format", "json", *choose])
     return result.exit_code, result.stdout, target
 
 
@@ -91,15 +92,44 @@ def _kept(source: dict[str, Any], baked: dict[str, Any]) -> None:
     assert set(source["extensionsUsed"]) <= set(baked["extensionsUsed"])
 
 
-@pytest.mark.parametrize(("model", "out"), [("girl10.vrm", "out10.vrm"),
-                                            ("girl10.vrm", "out10.glb"),
-                                            ("girl0.vrm", "out0.vrm"),
-                                            ("girl0.vrm", "out0.glb")])
+_PRESETS_0X = {"a": "aa", "i": "ih", "u": "ou", "e": "ee", "o": "oh", "blink": "blink"}
+
+
+def mouth_binds(doc: dict[str, Any]) -> dict[str, tuple[int, int]]:
+    """(node, morph target) of each of aa ih ou ee oh blink, as the file's VRM says."""
+    ext = doc["extensions"]
+    if "VRMC_vrm" in ext:
+        preset = ext["VRMC_vrm"]["expressions"]["preset"]
+        return {n: (preset[n]["morphTargetBinds"][0]["node"],
+                    preset[n]["morphTargetBinds"][0]["index"]) for n in _PRESETS_0X.values()}
+    out = {}
+    for group in ext["VRM"]["blendShapeMaster"]["blendShapeGroups"]:
+        if group["presetName"] in _PRESETS_0X:
+            bind = group["binds"][0]
+            node = next(i for i, n in enumerate(doc["nodes"]) if n.get("mesh") == bind["mesh"])
+            out[_PRESETS_0X[group["presetName"]]] = (node, bind["index"])
+    return out
+
+
+BUNDLED = Path(__file__).resolve().parents[2] / "mpmlc" / "resources" / "girl" / "girl.vrm"
+# (model, output, largest angle in degrees from the girl's bake): the test avatars are the
+# girl's own rest, so their poses are hers to float rounding; the bundled girl.vrm rests
+# in VRM's T-pose, re-posed vertex for vertex (its middle finger's root sits a few mm
+# thumbwards, so the hand's direction differs a little)
+CASES = [("girl10.vrm", "out10.vrm", 0.05), ("girl10.vrm", "out10.glb", 0.05),
+         ("girl0.vrm", "out0.vrm", 0.05), ("girl0.vrm", "out0.glb", 0.05),
+         ("girl/girl.vrm", "bundled.vrm", 2.0)]
+
+
+@pytest.mark.parametrize(("model", "out", "largest"), CASES, ids=[c[1] for c in CASES])
 def test_the_bake_keeps_the_avatar_and_plays_the_girls_gestures(
-        folder: Path, girl_bake: Path, model: str, out: str) -> None:
+        folder: Path, girl_bake: Path, model: str, out: str, largest: float) -> None:
+    source_path = BUNDLED if model.startswith("girl/") else folder / model
+    if not source_path.is_file():
+        pytest.skip(f"{source_path} is not there (it comes with issue 13c)")
     code, report, path = bake(folder, model, out)
     assert code == 0, report
-    source, _ = read_glb(folder / model)
+    source, _ = read_glb(source_path)
     baked, blob = load(path)
     _kept(source, baked)
     if model == "girl10.vrm":  # the texture and the material extensions, kept
@@ -115,14 +145,17 @@ def test_the_bake_keeps_the_avatar_and_plays_the_girls_gestures(
     got = _directions(avatar, vrm_bones(baked))
     if out == "out0.vrm":  # a VRM 0.x file faces -Z: the girl turned half a turn about Y
         expected = expected * np.array([-1.0, 1.0, -1.0])
-    assert np.max(_angles(got, expected)) < 0.05
+    assert np.max(_angles(got, expected)) < largest
     # the mouth: the expressions' binds carry the girl's own viseme and blink weights
     (girl_weights,) = girl.weights.values()
-    (weights,) = avatar.weights.values()
-    moved = [MORPHS.index(n) for n in ("aa", "ih", "ou", "ee", "oh", "blink")]
-    assert np.max(girl_weights[:, moved]) > 0.5
-    np.testing.assert_allclose(weights[:, moved], girl_weights[:, moved], atol=1e-6)
-    assert np.all(weights[:, MORPHS.index("closed")] == 0)  # no expression binds it
+    for name, (node, index) in mouth_binds(baked).items():
+        np.testing.assert_allclose(avatar.weights[node][:, index],
+                                   girl_weights[:, MORPHS.index(name)], atol=1e-6)
+    assert np.max(girl_weights[:, MORPHS.index("aa")]) > 0.5
+    assert np.max(girl_weights[:, MORPHS.index("blink")]) > 0.5
+    if model != "girl/girl.vrm":
+        (weights,) = avatar.weights.values()
+        assert np.all(weights[:, MORPHS.index("closed")] == 0)  # no expression binds it
 
 
 def test_a_glb_scene_places_the_avatar_and_keeps_the_other_agents(folder: Path) -> None:
@@ -145,11 +178,18 @@ def test_a_vrm_output_needs_one_vrm_avatar(folder: Path) -> None:
     code, report, path = bake(folder, "girl", "girl.vrm")
     assert code == 1 and not path.exists()
     (d,) = [d for d in json.loads(report) if d["code"] == "S267"]
-    assert "girl.glb" in d["message"]
+    assert "ava (girl.glb: not a VRM)" in d["message"]
     other = '\n      <Entity type="human" name="yuki" resourcePath="girl"/>'
     code, report, path = bake(folder, "girl10.vrm", "two.vrm", other=other)
     assert code == 1 and not path.exists()
-    assert "S267" in report and "ava (girl10.vrm), yuki (girl.glb: not a VRM)" in report
+    assert "S270" in report  # a .vrm holds one agent: --entity chooses it
+    code, report, path = bake(folder, "girl10.vrm", "two.vrm", other=other, entity="yuki")
+    assert code == 1 and not path.exists() and "S267" in report
+    code, report, path = bake(folder, "girl10.vrm", "two.vrm", other=other, entity="ava")
+    assert code == 0, report
+    doc, _ = load(path)
+    _kept(read_glb(folder / "girl10.vrm")[0], doc)
+    assert not any(n.get("name", "").startswith("yuki") for n in doc["nodes"])
 
 
 def test_a_second_vrm_avatar_is_a_plain_body_with_a_note(folder: Path) -> None:

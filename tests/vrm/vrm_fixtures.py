@@ -261,8 +261,9 @@ def vrm0(path: Path) -> Path:
         "blendShapeMaster": {"blendShapeGroups": groups},
         "firstPerson": {"firstPersonBone": head, "firstPersonBoneOffset":
                         {"x": 0, "y": 0.06, "z": 0}, "lookAtTypeName": "Bone",
-                        "lookAtHorizontalOuter": {"curve": [0, 0, 0, 1, 1, 1, 1, 0],
-                                                  "xRange": 90, "yRange": 10}},
+                        **{f"lookAt{m}": {"curve": [0, 0, 0, 1, 1, 1, 1, 0], "xRange": 90,
+                                           "yRange": 10} for m in ("HorizontalInner",
+                                           "HorizontalOuter", "VerticalDown", "VerticalUp")}},
         "materialProperties": [{"name": m["name"], "shader": "VRM_USE_GLTFSHADER",
                                 "floatProperties": {}, "vectorProperties": {},
                                 "textureProperties": {}, "keywordMap": {}, "tagMap": {}}
