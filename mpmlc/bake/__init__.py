@@ -71,19 +71,20 @@ def _check_options(options: BakeOptions, sink: Sink) -> bool:
 
 
 def _check_avatars(timeline: Timeline, options: BakeOptions, sink: Sink) -> bool:
-    """A .vrm is one VRM avatar's file (S267 otherwise); in a glTF scene the first VRM
-    avatar keeps its file, any other one is written as a plain body (S268)."""
+    """A .vrm is one VRM avatar's file (S267 otherwise; formats.choose_tracks left one
+    agent); in a glTF scene the first VRM avatar keeps its file, any other one is
+    written as a plain body (S268)."""
     avatars = [t for t in timeline.tracks if t.library.skeleton.avatar is not None]
-    if options.output.suffix.lower() == ".vrm" and (len(timeline.tracks) != 1 or not avatars):
+    if options.output.suffix.lower() == ".vrm" and not avatars:
         names = ", ".join(
             f"{t.entity.name} ({(t.library.skeleton.source or Path('?')).name}"
             f"{'' if t.library.skeleton.avatar is not None else ': not a VRM'})"
             for t in timeline.tracks)
         sink.error(codes.VRM_OUTPUT_NOT_VRM, f"'{options.output}': a .vrm is the file of "
-                   f"one VRM avatar, and this presentation animates {names}",
+                   f"a VRM avatar, and this bake's agent is {names}",
                    Span(str(options.output)),
-                   hint="bake to .glb (it keeps a VRM avatar's content too), or give the "
-                        "one agent a .vrm model (docs/characters.md, VRM avatars)")
+                   hint="bake to .glb, or give the agent a .vrm model (docs/characters.md, "
+                        "VRM avatars)")
         return False
     for track in avatars[1:]:
         sink.note(codes.VRM_CONTENT_DROPPED, f"{track.entity.name}: only the first VRM avatar "

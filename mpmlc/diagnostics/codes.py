@@ -187,7 +187,7 @@ VRM_BAD_EXPRESSION: Final = _code(
     "a VRM expression bound to a node, mesh or morph target that does not exist")
 VRM_OUTPUT_NOT_VRM: Final = _code(
     "S267", "vrm-output-not-vrm", ERROR,
-    "-o x.vrm for a presentation that does not animate exactly one VRM avatar")
+    "-o x.vrm for an agent whose model is not a VRM avatar")
 VRM_CONTENT_DROPPED: Final = _code(
     "S268", "vrm-content-dropped", NOTE,
     "a second VRM avatar in one bake is written as a plain glTF body (factors, no textures)")

@@ -178,7 +178,7 @@ def test_a_vrm_output_needs_one_vrm_avatar(folder: Path) -> None:
     code, report, path = bake(folder, "girl", "girl.vrm")
     assert code == 1 and not path.exists()
     (d,) = [d for d in json.loads(report) if d["code"] == "S267"]
-    assert "ava (girl.glb: not a VRM)" in d["message"]
+    assert "agent is ava (girl.glb: not a VRM)" in d["message"]
     other = '\n      <Entity type="human" name="yuki" resourcePath="girl"/>'
     code, report, path = bake(folder, "girl10.vrm", "two.vrm", other=other)
     assert code == 1 and not path.exists()

@@ -9,9 +9,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import pytest
-
 import numpy as np
+import pytest
 
 from tests.vrm.gltf_fk import World
 from tests.vrm.test_vrm_avatar import BUNDLED, PAIRS, _angles, _directions, _times, bake
@@ -28,11 +27,15 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.mark.parametrize(("make", "out"), [(vrm10, "a10.vrm"), (vrm10, "a10.glb"),
-                                           (vrm0, "a0.vrm"), (vrm0, "a0.glb")])
+                                           (vrm0, "a0.vrm"), (vrm0, "a0.glb"),
+                                           (None, "bundled.vrm")])
 def test_the_validator_finds_no_error(tmp_path: Path, make: object, out: str) -> None:
     node = node_client()
-    model = make(tmp_path / "avatar.vrm")  # type: ignore[operator]
-    for path in (model, bake(tmp_path, model.name, out)[2]):
+    if make is None and not BUNDLED.is_file():
+        pytest.skip(f"{BUNDLED} is not there (it comes with issue 13c)")
+    model = BUNDLED if make is None else make(tmp_path / "avatar.vrm")  # type: ignore[operator]
+    name = "girl/girl.vrm" if make is None else model.name
+    for path in (model, bake(tmp_path, name, out)[2]):
         report = run_json([node, str(HERE / "validate.mjs"), str(path)])
         issues = report["issues"]
         assert issues["numErrors"] == 0, issues["messages"]
