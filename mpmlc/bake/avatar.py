@@ -41,7 +41,9 @@ def scene_roots(avatar: VrmAvatar) -> tuple[list[int], list[int]]:
     index = doc.get("scene", 0)
     scene = scenes[index] if isinstance(index, int) and 0 <= index < len(scenes) else scenes[0]
     nodes = doc.get("nodes") or []
-    roots = [r for r in scene.get("nodes") or [] if isinstance(r, int) and 0 <= r < len(nodes)]
+    listed = scene.get("nodes") if isinstance(scene, dict) else None
+    roots = [r for r in listed if type(r) is int and 0 <= r < len(nodes)] \
+        if isinstance(listed, list) else []
     skinned = [r for r in roots if "skin" in nodes[r] and "mesh" in nodes[r]]
     return skinned, [r for r in roots if r not in skinned]
 
@@ -74,8 +76,10 @@ def expression_weights(avatar: VrmAvatar, weights: dict[str, np.ndarray]
                 continue
             if bind.node not in out:
                 mesh = doc["nodes"][bind.node]["mesh"]
-                default = doc["meshes"][mesh].get("weights") or [0.0] * counts[bind.node]
-                out[bind.node] = np.tile(np.asarray(default, dtype=np.float64)[:counts[bind.node]],
+                default = doc["meshes"][mesh].get("weights")
+                if not isinstance(default, list) or len(default) != counts[bind.node]:
+                    default = [0.0] * counts[bind.node]  # glTF's default: every weight 0
+                out[bind.node] = np.tile(np.asarray(default, dtype=np.float64),
                                          (w.shape[0], 1))
             out[bind.node][:, bind.index] += bind.weight * w
     return {n: np.clip(v, 0.0, 1.0) for n, v in out.items()}

@@ -36,7 +36,7 @@ def suffix_problem(output: Path) -> str | None:
     """Why `output` cannot be written (its suffix), or None.
 
     >>> suffix_problem(Path("talk.txt"))
-    "'talk.txt' must end in .glb, .gltf or .vrma"
+    "'talk.txt' must end in .glb, .gltf, .vrm or .vrma"
     >>> suffix_problem(Path("talk.VRMA")) is None
     True
     """

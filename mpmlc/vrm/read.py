@@ -310,14 +310,15 @@ def _below_hips(doc: dict[str, Any], bones: dict[str, int]) -> None:
 
 def vrm_info(doc: dict[str, Any]) -> VrmInfo:
     """The avatar a VRM document describes; VrmError for what is wrong with it."""
-    name, body = _extension(doc)
-    bones = _bones(name, body, len(_nodes(doc)))
-    _below_hips(doc, bones)
     try:
+        name, body = _extension(doc)
+        bones = _bones(name, body, len(_nodes(doc)))
+        _below_hips(doc, bones)
         expressions = (_expressions_10 if name == "VRMC_vrm" else _expressions_0x)(doc, body)
         look_at = _look_at(name, body)
-    except (TypeError, ValueError, AttributeError) as exc:  # odd values of odd types
-        raise _fail(codes.VRM_BAD_EXPRESSION, f"its expressions or lookAt cannot be read "
+    except (TypeError, ValueError, AttributeError, KeyError, IndexError) as exc:
+        # values of odd types where the checks above did not look (a hostile file)
+        raise _fail(codes.VRM_UNREADABLE, f"its glTF or VRM JSON has the wrong shape "
                     f"({type(exc).__name__})", "export it again as VRM") from None
     return VrmInfo("1.0" if name == "VRMC_vrm" else "0.x", str(body.get("specVersion", "")),
                    bones, expressions, look_at, name)
