@@ -232,3 +232,28 @@ def test_a_sidecar_bone_map_wins_over_the_file(folder: Path) -> None:
         '<Bone humanoid="jaw" joint="J_Bip_Neck"/></BoneMap>', encoding="utf-8")
     code, report, _ = bake(side, "girl10.vrm", "side.glb")
     assert code == 1 and "LP004" in report and "named twice" in report
+
+
+KEN = BUNDLED.parents[1] / "ken" / "ken.vrm"
+
+
+def test_ken_as_a_vrm_moves_as_ken_as_a_glb(folder: Path) -> None:
+    """ken.vrm is ken.glb with the VRM extension, and a Root node above the hips: the
+    bake onto the VRM (the humanoid from the file, the skeleton from the hips down, the
+    Root's transform taken off the hips' channels) poses him as the bake onto the GLB
+    (its joints guessed by name, the Root in the skeleton)."""
+    if not KEN.is_file():
+        pytest.skip(f"{KEN} is not there (it comes with issue 13c)")
+    code, report, glb = bake(folder, "ken", "ken.glb")
+    assert code == 0, report
+    code, report, vrm = bake(folder, "ken/ken.vrm", "ken.vrm")
+    assert code == 0, report
+    times = _times(glb)
+    plain, avatar = World(glb, times), World(vrm, times)
+    bones = vrm_bones(avatar.doc)
+    names = plain.by_name()
+    by_name = {b: names[avatar.doc["nodes"][n]["name"]] for b, n in bones.items()}
+    assert np.max(_angles(_directions(avatar, bones), _directions(plain, by_name))) < 1e-3
+    np.testing.assert_allclose(avatar.pos[:, bones["hips"]], plain.pos[:, by_name["hips"]],
+                               atol=1e-6)
+    _kept(read_glb(KEN)[0], avatar.doc)
