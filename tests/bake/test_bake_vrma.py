@@ -170,10 +170,10 @@ def test_entity_bakes_one_agent_into_a_glb_too(tmp_path: Path) -> None:
     assert "ken_body" in names and "yuki_body" not in names and "yuki" not in names
 
 
-def test_vrm_is_not_an_output_yet() -> None:
+def test_an_unknown_output_suffix_is_a_usage_error() -> None:
     result = _bake("-o", "out.txt")
     assert result.exit_code == 2
-    assert "must end in .glb, .gltf or .vrma" in result.output
+    assert "must end in .glb, .gltf, .vrm or .vrma" in result.output
 
 
 def test_a_character_without_humanoid_hips_is_s272(tmp_path: Path) -> None:
