@@ -15,7 +15,7 @@ import struct
 from collections.abc import Mapping
 from pathlib import Path
 
-from mpmlc.diagnostics import Sink, codes
+from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.front.model import Document, Entity
 from mpmlc.library.decl import LibraryDecl
 
@@ -57,17 +57,30 @@ def _bvh_joint_names(path: Path) -> list[str] | None:
         return None
 
 
+def _check_vrm(model: Path, span: Span, sink: Sink) -> None:
+    """A .vrm's humanoid is the file's (S26x), and a bone map beside it is checked
+    against the joints of its skeleton, the hips and below (LP004)."""
+    from mpmlc.library.bonemap import explicit_bones, read_sidecar, sidecar_path
+    from mpmlc.vrm.read import hips_tree, read_vrm_file
+
+    found = read_vrm_file(model, sink, span)
+    sidecar = sidecar_path(model)
+    if found is None or not sidecar.is_file():
+        return
+    decl = read_sidecar(sidecar, sink)
+    if decl is not None:
+        _, names = hips_tree(found[0], found[2].bones["hips"])
+        explicit_bones(names, decl, sink, f"the model {model.name}")
+
+
 def check_model(entity: Entity, library: LibraryDecl | None, sink: Sink) -> None:
     """S254 / LP004 for an entity's named model that cannot be a body (see above)."""
     from mpmlc.library.bonemap import humanoid_map, read_sidecar, sidecar_path
 
     model = entity.model_path
     if model is not None and model.suffix.lower() == ".vrm":
-        from mpmlc.vrm.read import read_vrm_file
-
-        # the humanoid is the file's: its S26x errors now, the rest at the bake
-        read_vrm_file(model, sink, next((r.span for r in entity.resources
-                                         if r.type == "model"), entity.span))
+        _check_vrm(model, next((r.span for r in entity.resources if r.type == "model"),
+                               entity.span), sink)
         return
     if model is None or model.suffix.lower() not in (".glb", ".gltf"):
         return

@@ -12,6 +12,7 @@ cannot keep the file as it is) is None when that skin reaches outside the hips.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -21,26 +22,6 @@ from mpmlc.library.humanoid import HumanoidMap, merged
 from mpmlc.library.types import Skeleton, SkinnedMesh
 from mpmlc.motion import quat
 from mpmlc.vrm.avatar import VrmAvatar, VrmInfo
-
-
-def _subtree(gf: GltfFile, top: int) -> list[int]:
-    """`top` and every node below it, parents first."""
-    nodes = gf.doc.nodes or []
-    order = [top]
-    k = 0
-    while k < len(order):
-        order.extend(c for c in (nodes[order[k]].children or []))
-        k += 1
-    return order
-
-
-def _unique(names: list[str]) -> tuple[str, ...]:
-    seen: dict[str, int] = {}
-    out = []
-    for name in names:
-        seen[name] = seen.get(name, 0) + 1
-        out.append(name if seen[name] == 1 else f"{name}#{seen[name]}")
-    return tuple(out)
 
 
 def _mesh(gf: GltfFile, position: dict[int, int], count: int) -> SkinnedMesh | None:
@@ -59,14 +40,15 @@ def _mesh(gf: GltfFile, position: dict[int, int], count: int) -> SkinnedMesh | N
         return None
 
 
-def vrm_skeleton(path: Path, gf: GltfFile, info: VrmInfo, document: dict[str, object],
+def vrm_skeleton(path: Path, gf: GltfFile, info: VrmInfo, document: dict[str, Any],
                  blob: bytes, sink: Sink, span: Span) -> Skeleton | None:
     """The avatar's skeleton (see the module docstring; `info` has checked that every
     humanoid bone is below the hips); None with S261 for a broken node."""
     from mpmlc.library.skeleton import limb_lengths, rest_positions
+    from mpmlc.vrm.read import hips_tree
 
     hips = info.bones["hips"]
-    order = _subtree(gf, hips)
+    order, names = hips_tree(document, hips)
     position = {node: i for i, node in enumerate(order)}
     parents = np.array([-1] + [position[gf.parents[n]] for n in order[1:]], dtype=np.int64)
     try:
@@ -81,7 +63,6 @@ def vrm_skeleton(path: Path, gf: GltfFile, info: VrmInfo, document: dict[str, ob
                   tuple(float(v) for v in rotations[0]))
     translations[0] = ta + quat.rotate(qa, translations[0])
     rotations[0] = quat.multiply(qa, rotations[0])
-    names = _unique([str(gf.doc.nodes[n].name or f"node_{n}") for n in order])
     bones = {b: position[n] for b, n in info.bones.items()}
     humanoid = HumanoidMap(bones, f"VRM {info.version} humanoid")
     avatar = VrmAvatar(info, document, blob, tuple(order),

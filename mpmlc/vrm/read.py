@@ -324,6 +324,30 @@ def vrm_info(doc: dict[str, Any]) -> VrmInfo:
                    bones, expressions, look_at, name)
 
 
+def hips_tree(doc: dict[str, Any], hips: int) -> tuple[list[int], tuple[str, ...]]:
+    """The nodes of the avatar's skeleton, the hips and every node below them (parents
+    first, children in file order), and their joint names (a name given twice gets
+    `#2`, `#3`, ...: bone maps and messages name joints by name)."""
+    nodes = _nodes(doc)
+    order = [hips]
+    seen_nodes = {hips}
+    k = 0
+    while k < len(order):
+        children = nodes[order[k]].get("children") if isinstance(nodes[order[k]], dict) else None
+        for c in children if isinstance(children, list) else []:
+            if _is_index(c, len(nodes)) and c not in seen_nodes:
+                order.append(c)
+                seen_nodes.add(c)
+        k += 1
+    seen: dict[str, int] = {}
+    names = []
+    for n in order:
+        name = str(nodes[n].get("name") or f"node_{n}")
+        seen[name] = seen.get(name, 0) + 1
+        names.append(name if seen[name] == 1 else f"{name}#{seen[name]}")
+    return order, tuple(names)
+
+
 def read_vrm_file(path: Path, sink: Sink, span: Span
                   ) -> tuple[dict[str, Any], bytes, VrmInfo] | None:
     """The file's glTF JSON, binary chunk and avatar; None with an S26x error at `span`."""

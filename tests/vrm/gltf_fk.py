@@ -4,47 +4,21 @@ the channels of the first animation, and the humanoid bones a VRM file names."""
 
 from __future__ import annotations
 
-import json
-import struct
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-_DT = {5126: np.float32, 5123: np.uint16, 5125: np.uint32, 5121: np.uint8}
-_W = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+from tests.retarget.fk import qmul, rotate
+from tests.vrm.vrm_fixtures import accessor as _accessor
+from tests.vrm.vrm_fixtures import read_glb as load
 
-
-def load(path: Path) -> tuple[dict[str, Any], bytes]:
-    data = path.read_bytes()
-    n = struct.unpack_from("<I", data, 12)[0]
-    doc = json.loads(data[20:20 + n])
-    off = 20 + n + (-n % 4)
-    m = struct.unpack_from("<I", data, off)[0]
-    return doc, data[off + 8:off + 8 + m]
+__all__ = ["World", "accessor", "load", "vrm_bones"]
 
 
 def accessor(doc: dict[str, Any], blob: bytes, i: int) -> np.ndarray:
-    acc = doc["accessors"][i]
-    width = _W[acc["type"]]
-    view = doc["bufferViews"][acc["bufferView"]]
-    start = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
-    return np.frombuffer(blob, _DT[acc["componentType"]], acc["count"] * width,
-                         start).reshape(-1, width).astype(np.float64)
-
-
-def qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz],
-                    axis=-1)
-
-
-def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    u, w = q[..., :3], q[..., 3:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    """An accessor's values as float64 (count, width)."""
+    return _accessor(doc, blob, i).astype(np.float64)
 
 
 class World:

@@ -230,8 +230,11 @@ def test_a_sidecar_bone_map_wins_over_the_file(folder: Path) -> None:
     (side / "girl10.bones.xml").write_text(
         '<BoneMap version="1.0"><Bone humanoid="neck" joint="J_Bip_Neck"/>'
         '<Bone humanoid="jaw" joint="J_Bip_Neck"/></BoneMap>', encoding="utf-8")
-    code, report, _ = bake(side, "girl10.vrm", "side.glb")
-    assert code == 1 and "LP004" in report and "named twice" in report
+    code, report, out = bake(side, "girl10.vrm", "side.glb")
+    assert code == 1 and "LP004" in report and "named twice" in report and not out.exists()
+    checked = CliRunner().invoke(main, ["validate", str(side / "side.mpml")])
+    assert checked.exit_code == 1 and "LP004" in checked.output, checked.output
+    assert "joint 'J_Bip_Neck' is named twice" in checked.output
 
 
 KEN = BUNDLED.parents[1] / "ken" / "ken.vrm"

@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from tests.retarget.fk import qmul, rotate
+
 GIRL = Path(__file__).resolve().parents[2] / "mpmlc" / "resources" / "girl" / "girl.glb"
 _DT = {5126: np.float32, 5123: np.uint16, 5125: np.uint32, 5121: np.uint8}
 _W = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
@@ -128,19 +130,6 @@ def _thumb10(bone: str) -> str:
     return bone
 
 
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
-
-
-def _rot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    u, w = q[:3], q[3]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
-
-
 def _girl() -> tuple[dict[str, Any], bytes, list[int], int]:
     doc, blob = read_glb(GIRL)
     joints = doc["skins"][0]["joints"]
@@ -229,8 +218,8 @@ def vrm0(path: Path) -> Path:
         if p is None or p not in world_p:
             world_p[j], world_q[j] = t, q
         else:
-            world_p[j] = world_p[p] + _rot(world_q[p], t)
-            world_q[j] = _qmul(world_q[p], q)
+            world_p[j] = world_p[p] + rotate(world_q[p], t)
+            world_q[j] = qmul(world_q[p], q)
     flip = np.array([-1.0, 1.0, -1.0])
     b = _rebuild(doc, blob, turn=True)
     ibm = []
