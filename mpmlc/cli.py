@@ -215,8 +215,10 @@ def _timeline_flags(func: F) -> F:
                 shell_complete=_complete_mpml)
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path),
               help="What to write, by its suffix: .glb (binary glTF), .gltf (embedded "
-                   "buffer) or .vrma (VRM Animation of one agent); one FILE.")
-@click.option("--entity", metavar="NAME", help="Bake this agent only (a .vrma holds one).")
+                   "buffer), .vrm (a VRM avatar's file) or .vrma (VRM Animation of one "
+                   "agent); one FILE.")
+@click.option("--entity", metavar="NAME", help="Bake this agent only (a .vrm or .vrma holds "
+              "one).")
 @click.option("--out-dir", type=click.Path(file_okay=False, path_type=Path),
               help="Bake every FILE into DIR/NAME.glb (made if missing); one line per "
                    "failure, exit status the worst.")
@@ -242,7 +244,7 @@ def bake(files: tuple[Path, ...], output: Path | None, entity: str | None,
          event: tuple[tuple[str, float], ...], events_file: Path | None, max_duration: float,
          fps: float, tolerance: float, trace: Path | None, captions: Path | None,
          no_secondary: bool, audio: Path | None, no_audio: bool, **common: Any) -> None:
-    """Compile presentations into glTF 2.0 animations (.glb, .gltf) or VRM Animation (.vrma).
+    """Compile presentations into glTF 2.0 (.glb, .gltf, a VRM avatar's .vrm) or VRM Animation.
 
     One FILE with -o OUT; or many with --out-dir DIR, --jobs at a time."""
     from mpmlc.bake.options import BakeOptions

@@ -70,6 +70,30 @@ def _check_options(options: BakeOptions, sink: Sink) -> bool:
     return True
 
 
+def _check_avatars(timeline: Timeline, options: BakeOptions, sink: Sink) -> bool:
+    """A .vrm is one VRM avatar's file (S267 otherwise; formats.choose_tracks left one
+    agent); in a glTF scene the first VRM avatar keeps its file, any other one is
+    written as a plain body (S268)."""
+    avatars = [t for t in timeline.tracks if t.library.skeleton.avatar is not None]
+    if options.output.suffix.lower() == ".vrm" and not avatars:
+        names = ", ".join(
+            f"{t.entity.name} ({(t.library.skeleton.source or Path('?')).name}"
+            f"{'' if t.library.skeleton.avatar is not None else ': not a VRM'})"
+            for t in timeline.tracks)
+        sink.error(codes.VRM_OUTPUT_NOT_VRM, f"'{options.output}': a .vrm is the file of "
+                   f"a VRM avatar, and this bake's agent is {names}",
+                   Span(str(options.output)),
+                   hint="bake to .glb, or give the agent a .vrm model (docs/characters.md, "
+                        "VRM avatars)")
+        return False
+    for track in avatars[1:]:
+        sink.note(codes.VRM_CONTENT_DROPPED, f"{track.entity.name}: only the first VRM avatar "
+                  f"of a bake keeps its file; {avatars[0].entity.name}'s does, this one is "
+                  "written as a plain body (material factors, no textures or VRM extensions)",
+                  track.entity.span, hint="bake each VRM avatar into a file of its own")
+    return True
+
+
 def _mask_gltf(gltf: Any, secrets: Collection[str]) -> None:
     """Mask password-like values in every name and extras of the glTF (in place)."""
     from mpmlc.diagnostics.core import mask, mask_all
@@ -105,10 +129,10 @@ def render_outputs(timeline: Timeline, options: BakeOptions,
 
     baked = iter_timeline(timeline, options.fps, options.secondary,
                               lambda f: step(0.75 * f))
-    gltf, blob = build_document(timeline, baked, options, __version__)
+    gltf, blob, base = build_document(timeline, baked, options, __version__)
     step(0.85)
     _mask_gltf(gltf, secrets)
-    data = serialise(gltf, blob, options.output)
+    data = serialise(gltf, blob, options.output, base)
     step(0.95)
     files: list[tuple[Path, bytes]] = [(options.output, data)]
     if options.trace is not None:
@@ -157,6 +181,8 @@ def bake_timeline(timeline: Timeline, options: BakeOptions, sink: Sink,
                    f"above the limits of {MAX_BAKE_BYTES / 2**30:g} GB and "
                    f"{MAX_OUTPUT_BYTES / 2**20:,.0f} MB",
                    hint="lower --fps, or bake a shorter presentation")
+        return False
+    if not _check_avatars(timeline, options, sink):
         return False
     from mpmlc.bake.gltf_writer import lip_sync
 

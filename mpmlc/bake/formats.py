@@ -3,6 +3,8 @@ document each writes. One table (`SUFFIXES`) for the CLI and the bake to share, 
 another output (a `.vrm`) is one entry and its functions here.
 
 - `.glb` / `.gltf`: every animated entity (or the one `--entity` names) and the props;
+- `.vrm`: one agent whose model is a VRM avatar: the avatar's own file with the
+  animation added (bake/avatar.py; S267 for another model);
 - `.vrma`: one agent as a VRM Animation 1.0 (mpmlc/vrm/animation.py): the only agent,
   or the one `--entity` names (S270 without it when there are several).
 """
@@ -22,17 +24,19 @@ if TYPE_CHECKING:
     from mpmlc.bake.evaluate import BakedTrack
     from mpmlc.bake.options import BakeOptions
     from mpmlc.timeline.types import Timeline
+    from mpmlc.vrm.avatar import VrmAvatar
 
 SUFFIXES: dict[str, str] = {".glb": "glTF binary", ".gltf": "glTF text",
+                            ".vrm": "a VRM avatar's own file, animated (one agent)",
                             ".vrma": "VRM Animation 1.0 of one agent"}
-ONE_AGENT = frozenset({".vrma"})  # outputs that hold a single agent
+ONE_AGENT = frozenset({".vrm", ".vrma"})  # outputs that hold a single agent
 
 
 def suffix_problem(output: Path) -> str | None:
     """Why `output` cannot be written (its suffix), or None.
 
     >>> suffix_problem(Path("talk.txt"))
-    "'talk.txt' must end in .glb, .gltf or .vrma"
+    "'talk.txt' must end in .glb, .gltf, .vrm or .vrma"
     >>> suffix_problem(Path("talk.VRMA")) is None
     True
     """
@@ -92,21 +96,33 @@ def check_tracks(timeline: Timeline, options: BakeOptions, sink: Sink) -> bool:
 
 
 def build_document(timeline: Timeline, baked: Iterator[BakedTrack], options: BakeOptions,
-                   version: str) -> tuple[pygltflib.GLTF2, bytes]:
-    """The glTF document of the output (before masking), and its binary buffer."""
+                   version: str) -> tuple[pygltflib.GLTF2, bytes, VrmAvatar | None]:
+    """The glTF document of the output (before masking), its binary buffer, and the VRM
+    avatar whose own file it goes into (None: it is the whole file)."""
     from mpmlc.bake.gltf_pack import pack
 
-    if options.output.suffix.lower() == ".vrma":
+    suffix = options.output.suffix.lower()
+    if suffix == ".vrma":
         from mpmlc.vrm.animation import build_vrma, vrma_document
 
-        return vrma_document(build_vrma(timeline, next(baked), version))
+        return (*vrma_document(build_vrma(timeline, next(baked), version)), None)
     from mpmlc.bake.gltf_writer import build_scene
 
-    return pack(build_scene(timeline, baked, options.fps, options.tolerance, version))
+    scene = build_scene(timeline, baked, options.fps, options.tolerance, version,
+                        vrm_frame=suffix == ".vrm")
+    return (*pack(scene), scene.base)
 
 
-def serialise(gltf: pygltflib.GLTF2, blob: bytes, output: Path) -> bytes:
-    """The file's bytes: binary (GLB container) unless the suffix is .gltf."""
+def serialise(gltf: pygltflib.GLTF2, blob: bytes, output: Path,
+              base: VrmAvatar | None = None) -> bytes:
+    """The file's bytes: binary (GLB container) unless the suffix is .gltf; behind the
+    VRM avatar's own file when there is one (bake/avatar.py)."""
     from mpmlc.bake.gltf_pack import to_glb, to_gltf
 
-    return to_gltf(gltf, blob) if output.suffix.lower() == ".gltf" else to_glb(gltf, blob)
+    binary = output.suffix.lower() != ".gltf"
+    if base is not None:
+        from mpmlc.bake.avatar import document_bytes, merged_document
+        from mpmlc.bake.gltf_pack import json_dict
+
+        return document_bytes(*merged_document(base, json_dict(gltf), blob), binary=binary)
+    return to_glb(gltf, blob) if binary else to_gltf(gltf, blob)
