@@ -29,7 +29,6 @@ from mpmlc.motion.bezier import (
     bezier_points_at,
     bezier_rotations_at,
     hermite_controls_points,
-    hermite_controls_rotations,
 )
 
 Array = NDArray[np.float64]
@@ -139,23 +138,55 @@ class TransitionPlan:
     tail_translation: np.ndarray
 
 
-def _perimeter_rotations(b: tuple[Array, ...]) -> Array:
-    return sum((quat.angle_between(b[k], b[(k + 1) % 4]) for k in range(4)),
-               np.zeros(b[0].shape[:-1]))
+@dataclass(frozen=True)
+class TransitionTiming:
+    """Eq. 5 for one pair of junctions: what a transition's duration needs, and what
+    `plan_from_timing` builds the rest of the plan from. ``end_rotations (J, 4)``: ``C_E``
+    in the hemisphere of ``C_S``; ``durations (J+1,)``; ``duration``: ``dur_max``."""
+
+    start: Junction
+    end: Junction
+    end_rotations: np.ndarray
+    durations: np.ndarray
+    duration: float
 
 
-def _perimeter_points(b: tuple[Array, ...]) -> Array:
-    return sum((np.linalg.norm(b[(k + 1) % 4] - b[k], axis=-1) for k in range(4)),
-               np.zeros(b[0].shape[:-1]))
+def time_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: float = 0.5,
+                    root_length: float = 1.0) -> TransitionTiming:
+    """Eq. 5: ``dur_i = k l_i P_i / 2`` with ``P_i`` the closed control-polygon perimeter of
+    the DOF's Bezier built with ``T = 1 s`` (rotation distance: angle between
+    quaternions); the root translation uses ``l = root_length``. A body that looks for a
+    transition's end time (a target styled by a ramping state) needs only this.
+
+    Few large numpy calls (the junctions' two tangent controls in one, the polygon's four
+    sides in one): every operation is per element, so the bits are those of one call per
+    control and side (tests/motion/test_transition_exact.py).
+    """
+    q_s = np.asarray(start.rotations, dtype=np.float64)
+    w_s = np.asarray(start.angular_velocity, dtype=np.float64)
+    q_e = quat.align_hemisphere(np.asarray(end.rotations, dtype=np.float64), q_s)
+    w_e = np.asarray(end.angular_velocity, dtype=np.float64)
+    # hermite_controls_rotations(q_s, w_s, q_e, w_e, 1.0), both tangent controls at once
+    inner = quat.multiply(np.stack([q_s, q_e]),
+                          quat.exp_map(np.stack([w_s * (1.0 / 3.0), w_e * (-1.0 / 3.0)])))
+    corners = np.stack([q_s, inner[0], inner[1], q_e])  # b0, b1, b2, b3
+    sides = quat.angle_between(corners, corners[[1, 2, 3, 0]])  # (4, J)
+    per_rot = np.zeros(sides.shape[1]) + sides[0] + sides[1] + sides[2] + sides[3]
+    b = hermite_controls_points(start.translation, start.velocity, end.translation,
+                                end.velocity, 1.0)
+    root_sides = np.linalg.norm(np.stack([b[1] - b[0], b[2] - b[1], b[3] - b[2],
+                                          b[0] - b[3]]), axis=-1)
+    per_root = np.zeros(()) + root_sides[0] + root_sides[1] + root_sides[2] + root_sides[3]
+    lengths = np.append(np.asarray(limb_lengths, dtype=np.float64), root_length)
+    durations = k * lengths * np.append(per_rot, per_root) / 2.0
+    dur_max = float(np.clip(np.max(durations), MIN_DURATION, MAX_DURATION))
+    return TransitionTiming(start, end, q_e, durations, dur_max)
 
 
 def plan_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: float = 0.5,
                     root_length: float = 1.0) -> TransitionPlan:
-    """Plan the transition from ``start`` to ``end`` (eq. 5-7); ``limb_lengths (J,)`` metres.
-
-    ``dur_i = k l_i P_i / 2`` with ``P_i`` the closed control-polygon perimeter of the
-    DOF's Bezier built with ``T = 1 s`` (rotation distance: angle between quaternions);
-    the root translation uses ``l = root_length``.
+    """Plan the transition from ``start`` to ``end`` (eq. 5-7); ``limb_lengths (J,)`` metres:
+    its timing (`time_transition`), then the rest (`plan_from_timing`).
 
     >>> s = Junction(quat.identity((1,)), np.zeros((1, 3)), np.zeros(3), np.zeros(3))
     >>> e = Junction(quat.exp_map([[0, 0, 1.0]]), np.zeros((1, 3)), np.zeros(3), np.zeros(3))
@@ -163,47 +194,38 @@ def plan_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: 
     >>> p.durations.round(6).tolist(), round(p.duration, 6)
     ([0.4, 0.0], 0.4)
     """
+    return plan_from_timing(time_transition(start, end, limb_lengths, k, root_length))
+
+
+def plan_from_timing(timing: TransitionTiming) -> TransitionPlan:
+    """The fractions and the head and tail Beziers of a timed transition (eq. 6-7), in a
+    few calls: both tangent controls in one, the four points on the straight
+    interpolation in one slerp (per element, as in `time_transition`)."""
+    start, end, q_e = timing.start, timing.end, timing.end_rotations
+    durations, dur_max = timing.durations, timing.duration
     q_s = np.asarray(start.rotations, dtype=np.float64)
     w_s = np.asarray(start.angular_velocity, dtype=np.float64)
-    q_e = quat.align_hemisphere(np.asarray(end.rotations, dtype=np.float64), q_s)
     w_e = np.asarray(end.angular_velocity, dtype=np.float64)
     p_s = np.asarray(start.translation, dtype=np.float64)
     v_s = np.asarray(start.velocity, dtype=np.float64)
     p_e = np.asarray(end.translation, dtype=np.float64)
     v_e = np.asarray(end.velocity, dtype=np.float64)
-
-    per_rot = _perimeter_rotations(hermite_controls_rotations(q_s, w_s, q_e, w_e, 1.0))
-    per_root = _perimeter_points(hermite_controls_points(p_s, v_s, p_e, v_e, 1.0))
-    lengths = np.append(np.asarray(limb_lengths, dtype=np.float64), root_length)
-    durations = k * lengths * np.append(per_rot, per_root) / 2.0
-    dur_max = float(np.clip(np.max(durations), MIN_DURATION, MAX_DURATION))
     f = np.clip(durations / dur_max, MIN_FRACTION, 1.0)
     f[:-1] = np.maximum(f[:-1], EASE_FRACTION)  # rotations only; the root keeps eq. 5
 
-    def capped(w: Array) -> Array:
-        speed = np.linalg.norm(w, axis=-1) * dur_max / 3.0
-        cap = np.where(speed > 0.0, MAX_TANGENT_ANGLE / np.where(speed > 0.0, speed, 1.0), 1.0)
-        return np.append(np.minimum(f[:-1], cap), f[-1])
-
-    f0, f1 = capped(w_s), capped(w_e)
-    a0, a1 = f0[:-1], f1[:-1]
-
-    def line(u: Array) -> Array:
-        return quat.slerp(q_s, q_e, u)
+    # the tangent controls are capped at MAX_TANGENT_ANGLE: a shorter head (tail) instead
+    speed = np.linalg.norm(np.stack([w_s, w_e]), axis=-1) * dur_max / 3.0  # (2, J)
+    cap = np.where(speed > 0.0, MAX_TANGENT_ANGLE / np.where(speed > 0.0, speed, 1.0), 1.0)
+    a0, a1 = np.minimum(f[:-1], cap[0]), np.minimum(f[:-1], cap[1])
+    f0, f1 = np.append(a0, f[-1]), np.append(a1, f[-1])
 
     # the head/tail Beziers are played over f dur_max seconds: their T
-    head_r = np.stack([
-        q_s,
-        quat.multiply(q_s, quat.exp_map(w_s * (a0 * dur_max / 3.0)[:, None])),
-        line(2.0 * a0 / 3.0),
-        line(a0),
-    ])
-    tail_r = np.stack([
-        line(1.0 - a1),
-        line(1.0 - 2.0 * a1 / 3.0),
-        quat.multiply(q_e, quat.exp_map(-w_e * (a1 * dur_max / 3.0)[:, None])),
-        q_e,
-    ])
+    tangents = quat.multiply(np.stack([q_s, q_e]), quat.exp_map(np.stack([
+        w_s * (a0 * dur_max / 3.0)[:, None], -w_e * (a1 * dur_max / 3.0)[:, None]])))
+    on_line = quat.slerp(q_s, q_e, np.stack([2.0 * a0 / 3.0, a0, 1.0 - a1,
+                                             1.0 - 2.0 * a1 / 3.0]))  # (4, J, 4)
+    head_r = np.stack([q_s, tangents[0], on_line[0], on_line[1]])
+    tail_r = np.stack([on_line[2], on_line[3], tangents[1], q_e])
     ft = f[-1]
     seg = ft * dur_max
     d = p_e - p_s

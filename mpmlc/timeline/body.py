@@ -40,16 +40,17 @@ from typing import Any
 import numpy as np
 
 from mpmlc.library.types import Library, MotionData
-from mpmlc.motion.blend import evaluate_blend
 from mpmlc.motion.phases import plan_interruption
-from mpmlc.motion.timewarp import normalised_from_blended
 from mpmlc.motion.transition import (
     Junction,
     TransitionPlan,
+    TransitionTiming,
     junction_from_poses,
-    plan_transition,
+    plan_from_timing,
+    time_transition,
 )
 from mpmlc.timeline.clock import Clock
+from mpmlc.timeline.poses import H, PoseCache
 from mpmlc.timeline.segments import (
     GestureSegment,
     RestSegment,
@@ -58,13 +59,6 @@ from mpmlc.timeline.segments import (
 )
 from mpmlc.timeline.state import AdverbSpec, StateStore
 from mpmlc.timeline.types import Segment, TraceEvent
-
-# The junction's difference step. motion.md asks for h = 1/240 s, but footage keyed LINEAR
-# has a velocity kink at every key, and a window of 2h that straddles one measures the mean
-# of both sides: up to 0.2 rad/s off the velocity the junction continues, on the bundled
-# gestures. A 0.2 ms window takes the velocity of the right side (rounding in the log
-# differences stays near 1e-12 rad/s); see docs/bake.md.
-H = 1e-4
 
 
 @dataclass(eq=False)
@@ -141,11 +135,7 @@ class Body:
         self.rest_root = np.asarray(sk.rest_translations[sk.root], dtype=np.float64)
         self._start_list: list[float] = []
         self._start_array = np.zeros(0)
-        # C_E by (id of the motion, adverb values' bytes); the motion is kept to check the id
-        self._entries: dict[tuple[int, bytes], tuple[MotionData, Junction]] = {}
-        # gesture end poses by (id of the motion, weights' and normalised time's bytes)
-        self._end_poses: dict[tuple[int, bytes, bytes], tuple[MotionData, np.ndarray,
-                                                             np.ndarray]] = {}
+        self.cache = PoseCache()  # entries, end poses and clock profiles (poses.py)
         self.pieces.append(_Rest(0.0, self.rest_rotations, self.rest_root))
 
     # -- evaluation ---------------------------------------------------------------------
@@ -182,17 +172,7 @@ class Body:
         seg = self._segment(cur, cur.end)
         assert isinstance(seg, GestureSegment)
         w, tn = seg.blend_inputs(np.array([t]))
-        m = cur.request.motion
-        key = (id(m), w.tobytes(), tn.tobytes())
-        hit = self._end_poses.get(key)
-        if hit is not None and hit[0] is m:
-            return hit[1], hit[2]
-        rot, root = evaluate_blend(m.tracks, m.boundaries, w, tn)
-        rot, root = rot[0], root[0]
-        rot.setflags(write=False)
-        root.setflags(write=False)
-        self._end_poses[key] = (m, rot, root)
-        return rot, root
+        return self.cache.end_pose(cur.request.motion, w, tn)
 
     def _starts(self) -> np.ndarray:
         """The pieces' start times (pieces are only ever appended, and keep their start),
@@ -229,15 +209,7 @@ class Body:
             self._outbox.pop(0)()
 
     def _profile(self, req: GestureRequest) -> Callable[[np.ndarray], np.ndarray]:
-        motion = req.motion
-        if not req.adverbs.bound:
-            prof = motion.blended_boundaries(req.adverbs.values(np.zeros(1), {}))
-            return lambda grid: np.broadcast_to(prof, (grid.shape[0], prof.shape[1]))
-        curves = self.state.curves()
-
-        def profile(grid: np.ndarray) -> np.ndarray:
-            return motion.blended_boundaries(req.adverbs.values(grid, curves))
-        return profile
+        return self.cache.profile(req.motion, req.adverbs, self.state.curves())
 
     def _open_gesture(self, req: GestureRequest, t: float, first: int) -> None:
         n = req.motion.phase_count
@@ -261,44 +233,30 @@ class Body:
         A function of the motion and the adverb values only, and these repeat (literal
         adverbs, a state that holds between ramps; docs/performance.md), so each pair is
         computed once per body (read-only)."""
-        m = req.motion
         values = req.adverbs.values(np.array([t]), self.state.curves())
-        key = (id(m), values.tobytes())
-        hit = self._entries.get(key)
-        if hit is not None and hit[0] is m:
-            return hit[1]
-        junction = self._compute_entry(m, values)
-        for a in (junction.rotations, junction.angular_velocity, junction.translation,
-                  junction.velocity):
-            a.setflags(write=False)
-        self._entries[key] = (m, junction)
-        return junction
-
-    def _compute_entry(self, m: MotionData, values: np.ndarray) -> Junction:
-        """`C_E` of motion `m` at adverb values `values (1, D)`: poses at t, t + H, t + 2H
-        after the start of phase 1."""
-        w = m.weights(values)
-        prof = (w @ m.boundaries)[0]
-        tb = prof[1] + np.array([0.0, H, 2 * H])
-        tn = normalised_from_blended(tb, np.broadcast_to(prof, (3, prof.shape[0])))
-        rot, root = evaluate_blend(m.tracks, m.boundaries, np.repeat(w, 3, axis=0), tn)
-        return junction_from_poses(rot, root, H, "forward")
+        return self.cache.entry(req.motion, values)
 
     def _plan(self, start: Junction, ts: float, target: GestureRequest | None) -> TransitionPlan:
+        return plan_from_timing(self._timing(start, ts, target))
+
+    def _timing(self, start: Junction, ts: float,
+                target: GestureRequest | None) -> TransitionTiming:
+        """Eq. 5 towards `target` (None: rest). A target styled by a ramping state is
+        timed by a fixed point on its end time; only the last timing becomes a plan."""
         sk = self.library.skeleton
         k = self.library.transition_rate
         if target is None:
             j = self.rest_rotations.shape[0]
             end = Junction(self.rest_rotations, np.zeros((j, 3)), self.rest_root, np.zeros(3))
-            return plan_transition(start, end, sk.limb_lengths, k)
+            return time_transition(start, end, sk.limb_lengths, k)
         te = ts
-        plan = plan_transition(start, self._entry(target, te), sk.limb_lengths, k)
+        timing = time_transition(start, self._entry(target, te), sk.limb_lengths, k)
         for _ in range(8):
-            if not target.adverbs.bound or abs(ts + plan.duration - te) < 1e-12:
+            if not target.adverbs.bound or abs(ts + timing.duration - te) < 1e-12:
                 break
-            te = ts + plan.duration
-            plan = plan_transition(start, self._entry(target, te), sk.limb_lengths, k)
-        return plan
+            te = ts + timing.duration
+            timing = time_transition(start, self._entry(target, te), sk.limb_lengths, k)
+        return timing
 
     def _start_transition(self, t: float, target: GestureRequest | None,
                           reason: str = "interrupt") -> None:
@@ -397,7 +355,7 @@ class Body:
                 return None
         elif cur.start + cur.plan.duration <= t:
             return None
-        return float(self._plan(self._junction_backward(t), t, req).duration)
+        return self._timing(self._junction_backward(t), t, req).duration
 
     def interrupt_task(self, task_run: Any, t: float) -> None:
         """The task that owns what the body does is suspended: go to rest."""

@@ -10,6 +10,7 @@ times asked for, never on the frame rate, so every client sees the same motion.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -55,6 +56,33 @@ class StateCurve:
         starts = np.array([r[0] for r in self.ramps])
         starts.flags.writeable = False  # shared by every call
         return starts, bool(np.all(starts[1:] >= starts[:-1]))
+
+    def holds(self, first: float, last: float) -> bool:
+        """Whether `values` gives one value, bit for bit, at every time in [first, last]:
+        they fall between the end of one ramp (or before the first) and the start of the
+        next. (A finished ramp's smoothstep is exactly 1 from its end on; ramps out of
+        order are not looked at.)
+
+        >>> c = StateCurve("arousal", 0.0, ((1.0, 3.0, 0.0, 1.0), (5.0, 5.0, 1.0, 0.5)))
+        >>> [c.holds(0.0, 0.9), c.holds(0.5, 1.0), c.holds(3.0, 4.9), c.holds(4.0, 5.0),
+        ...  c.holds(5.0, 9.0)]
+        [True, False, True, False, True]
+        """
+        if not self.ramps:
+            return True
+        if not self._starts[1]:  # out of order: not looked at
+            return False
+        i = bisect.bisect_right(self._start_list, first) - 1
+        if i != bisect.bisect_right(self._start_list, last) - 1:
+            return False  # a ramp starts in between
+        if i < 0:
+            return True  # the default, before every ramp
+        t0, t1 = self.ramps[i][0], self.ramps[i][1]
+        return t1 <= t0 or first >= t1
+
+    @cached_property
+    def _start_list(self) -> list[float]:
+        return [r[0] for r in self.ramps]
 
     def values(self, times: np.ndarray) -> np.ndarray:
         """The value at each time, (Q,) float64, vectorised.

@@ -78,6 +78,50 @@ def long_presentation(minutes: float, model: str = "girl", speech: bool = False)
 """
 
 
+# The outside events of `event_presentation`: (perception, first firing, period), so
+# that they land at all sorts of moments of the gestures (never in step with them).
+_VISITS = (("visitor", 17.3, 37.0), ("question", 29.9, 53.0))
+
+
+def _reaction_tasks() -> str:
+    """Higher-priority tasks that outside events start: each suspends an agent's talk
+    (its gesture goes to rest by a transition), plays a gesture of its own and a short
+    wait, and the talk resumes with its next action."""
+    return """    <Perception name="visitor"/>
+    <Perception name="question"/>
+    <Task name="greet_visitor" priority="5" startOn="visitor">
+      <Action>yuki.gesture("hello", 1.0)</Action>
+      <Action>yuki.wait(0.4)</Action>
+    </Task>
+    <Task name="answer_question" priority="5" startOn="question">
+      <Action>ken.gesture("point")</Action>
+      <Action>ken.wait(0.3)</Action>
+      <Action>ken.signal("visitor")</Action>
+    </Task>
+"""
+
+
+def outside_events(minutes: float) -> str:
+    """The `--events` file of `event_presentation(minutes)`: NAME@SECONDS a line."""
+    end = minutes * 60.0 - 5.0
+    lines = []
+    for name, first, period in _VISITS:
+        t = first
+        while t < end:
+            lines.append((t, name))
+            t += period
+    return "".join(f"{name}@{t:.1f}\n" for t, name in sorted(lines))
+
+
+def event_presentation(minutes: float, model: str = "girl") -> str:
+    """`long_presentation` (interruptions every third gesture, state ramps every 10 s)
+    with outside events: perceptions fired from outside (`outside_events`) start
+    higher-priority tasks that suspend and resume the agents' talk, and one of them
+    signals another perception. Bake it with `--events FILE`."""
+    text = long_presentation(minutes, model)
+    return text.replace("  </Body>", _reaction_tasks() + "  </Body>")
+
+
 def big_document(target_bytes: int) -> str:
     """A valid document of about `target_bytes`: many tasks of speech and gestures."""
     head = """<?xml version="1.0" encoding="UTF-8"?>

@@ -1,0 +1,108 @@
+"""What a body computes again and again from the same inputs, computed once per body.
+
+Each is a pure function of numpy inputs, cached by their bytes (and the motion, kept to
+check its id), so a hit returns exactly the bits a fresh computation would:
+
+- `entry`: a gesture's `C_E` (pose and velocity at the start of phase 1), a function of
+  the motion and the adverb values; these repeat (literal adverbs, a state that holds
+  between ramps).
+- `end_pose`: a gesture's pose at its end, a function of the motion, the blend weights
+  and the normalised time.
+- `profile`: the blended phase boundaries over a clock chunk (clock.py). While every
+  state a gesture's adverbs are bound to holds its value over the chunk, the adverb
+  values of the chunk are one row repeated (`StateCurve.holds`), and the boundaries are
+  those of the first chunk computed with that row: the same input gives the same bits.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from mpmlc.library.types import MotionData
+from mpmlc.motion.blend import evaluate_blend
+from mpmlc.motion.timewarp import normalised_from_blended
+from mpmlc.motion.transition import Junction, junction_from_poses
+from mpmlc.timeline.clock import Profile
+from mpmlc.timeline.state import AdverbSpec
+from mpmlc.timeline.types import StateCurve
+
+# The junction's difference step. motion.md asks for h = 1/240 s, but footage keyed LINEAR
+# has a velocity kink at every key, and a window of 2h that straddles one measures the mean
+# of both sides: up to 0.2 rad/s off the velocity the junction continues, on the bundled
+# gestures. A 0.2 ms window takes the velocity of the right side (rounding in the log
+# differences stays near 1e-12 rad/s); see docs/bake.md.
+H = 1e-4
+
+
+def _frozen(*arrays: np.ndarray) -> None:
+    for a in arrays:
+        a.setflags(write=False)
+
+
+class PoseCache:
+    """One body's cached entries, end poses and clock profiles (all read-only)."""
+
+    def __init__(self) -> None:
+        self._entries: dict[tuple[int, bytes], tuple[MotionData, Junction]] = {}
+        self._end_poses: dict[tuple[int, bytes, bytes],
+                              tuple[MotionData, np.ndarray, np.ndarray]] = {}
+        self._profiles: dict[tuple[int, bytes, int], tuple[MotionData, np.ndarray]] = {}
+
+    def entry(self, m: MotionData, values: np.ndarray) -> Junction:
+        """`C_E` of motion `m` at adverb values `values (1, D)`: poses at t, t + H, t + 2H
+        after the start of phase 1, by forward differences."""
+        key = (id(m), values.tobytes())
+        hit = self._entries.get(key)
+        if hit is not None and hit[0] is m:
+            return hit[1]
+        w = m.weights(values)
+        prof = (w @ m.boundaries)[0]
+        tb = prof[1] + np.array([0.0, H, 2 * H])
+        tn = normalised_from_blended(tb, np.broadcast_to(prof, (3, prof.shape[0])))
+        rot, root = evaluate_blend(m.tracks, m.boundaries, np.repeat(w, 3, axis=0), tn)
+        junction = junction_from_poses(rot, root, H, "forward")
+        _frozen(junction.rotations, junction.angular_velocity, junction.translation,
+                junction.velocity)
+        self._entries[key] = (m, junction)
+        return junction
+
+    def end_pose(self, m: MotionData, w: np.ndarray, tn: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """The blend of `m` at weights `w (1, K)` and normalised time `tn (1,)`:
+        ``(rotations (J, 4), root (3,))``."""
+        key = (id(m), w.tobytes(), tn.tobytes())
+        hit = self._end_poses.get(key)
+        if hit is not None and hit[0] is m:
+            return hit[1], hit[2]
+        rot, root = evaluate_blend(m.tracks, m.boundaries, w, tn)
+        rot, root = rot[0], root[0]
+        _frozen(rot, root)
+        self._end_poses[key] = (m, rot, root)
+        return rot, root
+
+    def profile(self, m: MotionData, adverbs: AdverbSpec,
+                curves: Mapping[str, StateCurve]) -> Profile:
+        """The clock's profile of a gesture of `m` styled by `adverbs` under `curves`:
+        grid times (S,) -> blended boundaries (S, P)."""
+        if not adverbs.bound:
+            prof = m.blended_boundaries(adverbs.values(np.zeros(1), {}))
+            return lambda grid: np.broadcast_to(prof, (grid.shape[0], prof.shape[1]))
+        params = adverbs.parameters
+
+        def profile(grid: np.ndarray) -> np.ndarray:
+            first, last = float(grid[0]), float(grid[-1])
+            if not all(curves[p].holds(first, last) for p in params):
+                return m.blended_boundaries(adverbs.values(grid, curves))
+            row = adverbs.values(grid[:1], curves)
+            key = (id(m), row.tobytes(), grid.shape[0])
+            hit = self._profiles.get(key)
+            if hit is not None and hit[0] is m:
+                return hit[1]
+            # the values over the grid are `row` repeated: computed as before, once
+            out = m.blended_boundaries(adverbs.values(grid, curves))
+            _frozen(out)
+            self._profiles[key] = (m, out)
+            return out
+        return profile
