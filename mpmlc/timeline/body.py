@@ -166,13 +166,12 @@ class Body:
 
     def _end_pose(self, cur: _Gesture, t: float) -> tuple[np.ndarray, np.ndarray]:
         """``evaluate([t])`` of the gesture just closed at `t` (the last piece):
-        ``(rotations (J, 4), root (3,))``, read-only. The pose is a function of the
-        motion, the blend weights and the normalised time at `t`, and these repeat (see
-        docs/performance.md): each is blended once per body."""
-        seg = self._segment(cur, cur.end)
-        assert isinstance(seg, GestureSegment)
-        w, tn = seg.blend_inputs(np.array([t]))
-        return self.cache.end_pose(cur.request.motion, w, tn)
+        ``(rotations (J, 4), root (3,))``, read-only: the blend at the adverb values and
+        the normalised time at `t` (what its GestureSegment's blend_inputs gives), and
+        these repeat (see docs/performance.md): each is blended once per body."""
+        at = np.array([t])
+        values = cur.request.adverbs.values(at, self.state.curves())
+        return self.cache.end_pose(cur.request.motion, values, cur.clock.tn_at(at))
 
     def _starts(self) -> np.ndarray:
         """The pieces' start times (pieces are only ever appended, and keep their start),

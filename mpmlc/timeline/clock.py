@@ -99,32 +99,37 @@ class Clock:
         self.tns.append(tn)
         self.phases.append(m)
 
-    def _advance(self, lengths: np.ndarray, k: int, t: float, tn: float, m: int,
+    def _advance(self, lengths: np.ndarray, g_next: np.ndarray, t: float, tn: float, m: int,
                  jump_now: tuple[float, int] | None, limit: float) -> int:
         """The plain steps from step `k` on, at once: each ends on its grid point in phase
         `m` (no crossing, no forced jump, not past `limit`), with exactly the arithmetic
         of the step-by-step loop in `integrate` (the same operations in the same order:
         `np.cumsum` adds one after the other). `lengths`: phase `m`'s blended length in
-        the steps from `k` to the end of the cached chunk. Appends their knots and
-        returns how many steps were taken (0: the next step needs the loop)."""
-        n, h = self.n, GRID_STEP
+        the steps from `k` to the end of the cached chunk, `g_next` the ends of those
+        steps (`anchor + (k + 1) h`, ...). Appends their knots and returns how many steps
+        were taken (0: the next step needs the loop)."""
+        n = self.n
         count = lengths.shape[0]
-        if count < 2 or not np.all(lengths > 0.0):
-            count = int(np.argmin(lengths > 0.0)) if count >= 2 else 0
+        positive = lengths > 0.0
+        if count < 2 or not positive.all():
+            count = int(np.argmin(positive)) if count >= 2 else 0
             if count < 2:
                 return 0
             lengths = lengths[:count]
-        g_next = self.anchor + np.arange(k + 1, k + 1 + count, dtype=np.float64) * h
+        g_next = g_next[:count]
         starts = np.empty(count)
         starts[0] = t
         starts[1:] = g_next[:-1]
-        inc = (g_next - starts) / (n * lengths)
-        tns = np.cumsum(np.concatenate(([tn], inc)))
+        tns = np.empty(count + 1)
+        tns[0] = tn
+        np.divide(g_next - starts, n * lengths, out=tns[1:])  # each step's increment
+        np.cumsum(tns, out=tns)
         plain = starts + ((m + 1) / n - tns[:-1]) * n * lengths > g_next  # no crossing
         if jump_now is not None:
             plain &= ~(jump_now[0] < g_next)
-        plain &= starts <= limit
-        ahead = count if bool(np.all(plain)) else int(np.argmin(plain))
+        if starts[-1] > limit:  # (starts increase)
+            plain &= starts <= limit
+        ahead = count if plain.all() else int(plain.argmin())
         if ahead == 0:
             return 0
         self.times.extend(g_next[:ahead].tolist())
@@ -147,6 +152,7 @@ class Clock:
         k = math.floor((t - self.anchor) / h + 1e-7)
         cache_k = -1
         cache: np.ndarray | None = None
+        ends = np.zeros(0)
         while m < stop and t <= limit:
             g_next = self.anchor + (k + 1) * h
             if g_next <= t:
@@ -154,14 +160,18 @@ class Clock:
                 continue
             if cache is None or not (cache_k <= k < cache_k + _CHUNK):
                 cache_k = k
-                grid = self.anchor + (k + np.arange(_CHUNK, dtype=np.float64)) * h
-                cache = np.diff(profile(grid), axis=1)  # (CHUNK, n) blended phase lengths
-            ahead = self._advance(cache[k - cache_k:, m], k, t, tn, m, jump_now, limit)
+                steps = k + np.arange(_CHUNK + 1, dtype=np.float64)
+                grid = self.anchor + steps[:-1] * h
+                # (n, CHUNK): each phase's blended lengths contiguous, for _advance
+                cache = np.ascontiguousarray(np.diff(profile(grid), axis=1).T)
+                ends = self.anchor + steps[1:] * h  # each step's end, anchor + (k + 1) h
+            ahead = self._advance(cache[m, k - cache_k:], ends[k - cache_k:], t, tn, m,
+                                  jump_now, limit)
             if ahead:
                 k += ahead
                 t, tn = self.times[-1], self.tns[-1]
                 continue
-            span = cache[k - cache_k]
+            span = cache[:, k - cache_k]
             while True:
                 limit_t = g_next
                 forced = jump_now is not None and jump_now[0] < g_next

@@ -6,7 +6,7 @@ check its id), so a hit returns exactly the bits a fresh computation would:
 - `entry`: a gesture's `C_E` (pose and velocity at the start of phase 1), a function of
   the motion and the adverb values; these repeat (literal adverbs, a state that holds
   between ramps).
-- `end_pose`: a gesture's pose at its end, a function of the motion, the blend weights
+- `end_pose`: a gesture's pose at its end, a function of the motion, the adverb values
   and the normalised time.
 - `profile`: the blended phase boundaries over a clock chunk (clock.py). While every
   state a gesture's adverbs are bound to holds its value over the chunk, the adverb
@@ -68,15 +68,16 @@ class PoseCache:
         self._entries[key] = (m, junction)
         return junction
 
-    def end_pose(self, m: MotionData, w: np.ndarray, tn: np.ndarray
+    def end_pose(self, m: MotionData, values: np.ndarray, tn: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
-        """The blend of `m` at weights `w (1, K)` and normalised time `tn (1,)`:
-        ``(rotations (J, 4), root (3,))``."""
-        key = (id(m), w.tobytes(), tn.tobytes())
+        """The blend of `m` at adverb values `values (1, D)` and normalised time `tn (1,)`:
+        ``(rotations (J, 4), root (3,))``. Keyed by the values, not the weights, so that a
+        hit skips the Shepard weights too."""
+        key = (id(m), values.tobytes(), tn.tobytes())
         hit = self._end_poses.get(key)
         if hit is not None and hit[0] is m:
             return hit[1], hit[2]
-        rot, root = evaluate_blend(m.tracks, m.boundaries, w, tn)
+        rot, root = evaluate_blend(m.tracks, m.boundaries, m.weights(values), tn)
         rot, root = rot[0], root[0]
         _frozen(rot, root)
         self._end_poses[key] = (m, rot, root)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -82,6 +83,11 @@ class AdverbSpec:
     hi: np.ndarray
     default: np.ndarray
 
+    @cached_property
+    def _base(self) -> np.ndarray:
+        """The values without bindings: literal, else default (once per spec)."""
+        return np.where(np.isnan(self.literal), self.default, self.literal)
+
     @property
     def parameters(self) -> frozenset[str]:
         return frozenset(p for _, p, _ in self.bound)
@@ -89,8 +95,8 @@ class AdverbSpec:
     def values(self, times: np.ndarray, curves: Mapping[str, StateCurve]) -> np.ndarray:
         """Adverb values at `times (Q,)`: `(Q, D)` float64."""
         times = np.asarray(times, dtype=np.float64).reshape(-1)
-        base = np.where(np.isnan(self.literal), self.default, self.literal)
-        out = np.tile(base, (times.shape[0], 1))
+        out = np.empty((times.shape[0], self.literal.shape[0]))
+        out[:] = self._base
         for d, param, mapping in self.bound:
             x = curves[param].values(times)
             out[:, d] = mapped(mapping, x, self.lo[d], self.hi[d])

@@ -47,9 +47,11 @@ print(wall, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime,
 """
 
 
-def run_cli(*args: str) -> tuple[float, float, int, float]:
-    """(wall seconds, peak RSS MB, exit code, CPU seconds) of one `mpmlc ...` process."""
-    out = subprocess.run([sys.executable, "-c", _LAUNCHER, MPMLC, *args], check=True,
+def run_cli(*args: str, python: bool = False) -> tuple[float, float, int, float]:
+    """(wall seconds, peak RSS MB, exit code, CPU seconds) of one `mpmlc ...` process
+    (with `python`, of `python ARGS...`)."""
+    program = [sys.executable] if python else [MPMLC]
+    out = subprocess.run([sys.executable, "-c", _LAUNCHER, *program, *args], check=True,
                          capture_output=True, text=True).stdout.split()
     return float(out[0]), float(out[1]), int(out[3]), float(out[2])
 

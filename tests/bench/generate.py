@@ -59,13 +59,15 @@ def _agent_task(agent: str, minutes: float, speech: bool = False) -> str:
     return "\n".join(lines) + "\n"
 
 
-def long_presentation(minutes: float, model: str = "girl", speech: bool = False) -> str:
-    """Two agents on the bundled character (or on `model`, which the bundled library is
-    then retargeted onto), side by side, for `minutes` minutes (saying a line every 6 s
-    or so with `speech`)."""
-    entities = "".join(_entity(a, 0.8 * i - 0.4, model) for i, a in enumerate(_AGENTS))
-    tasks = "".join(_agent_task(a, minutes, speech) for a in _AGENTS)
-    start = " ".join(f"talk_{a}" for a in _AGENTS)
+def long_presentation(minutes: float, model: str = "girl", speech: bool = False,
+                      agents: int = 2) -> str:
+    """Two agents (or the first `agents` of them) on the bundled character (or on
+    `model`, which the bundled library is then retargeted onto), side by side, for
+    `minutes` minutes (saying a line every 6 s or so with `speech`)."""
+    names = _AGENTS[:agents]
+    entities = "".join(_entity(a, 0.8 * i - 0.4, model) for i, a in enumerate(names))
+    tasks = "".join(_agent_task(a, minutes, speech) for a in names)
+    start = " ".join(f"talk_{a}" for a in names)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <MPML3D version="1.0">
   <Head>
