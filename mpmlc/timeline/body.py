@@ -249,12 +249,16 @@ class Body:
             end = Junction(self.rest_rotations, np.zeros((j, 3)), self.rest_root, np.zeros(3))
             return time_transition(start, end, sk.limb_lengths, k)
         te = ts
-        timing = time_transition(start, self._entry(target, te), sk.limb_lengths, k)
+        entry = self._entry(target, te)
+        timing = time_transition(start, entry, sk.limb_lengths, k)
         for _ in range(8):
             if not target.adverbs.bound or abs(ts + timing.duration - te) < 1e-12:
                 break
             te = ts + timing.duration
-            timing = time_transition(start, self._entry(target, te), sk.limb_lengths, k)
+            again = self._entry(target, te)
+            if again is not entry:  # the same C_E (the state holds): the same timing
+                entry = again
+                timing = time_transition(start, entry, sk.limb_lengths, k)
         return timing
 
     def _start_transition(self, t: float, target: GestureRequest | None,
