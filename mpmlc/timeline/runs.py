@@ -57,6 +57,8 @@ class ActionRun:
 
     def mark_cut(self) -> None:
         """Abandoned or truncated by a suspension: those that wait on it may begin now."""
+        if not self.cut:
+            self.run.cut_actions.append(self.index)
         self.cut = True
         self.run.touched(self)
 
@@ -108,6 +110,7 @@ class TaskRun:
     candidates: set[int] = field(default_factory=set)  # for the next pass
     pass_heap: list[int] = field(default_factory=list)  # still to visit in this pass
     pass_at: int = -1  # the index being visited in this pass (-1: none)
+    cut_actions: list[int] = field(default_factory=list)  # those marked cut, in order
 
     @staticmethod
     def activate(task: Task, seq: int, ordinal: int) -> TaskRun:
@@ -128,11 +131,15 @@ class TaskRun:
         return run
 
     def mark_resumed(self) -> None:
-        """The task runs again after a suspension: a waiting test reads this, so every
-        action is a candidate again."""
+        """The task runs again after a suspension. The waiting test (`sync.waits`) reads
+        this only for an action that was cut, so those are made candidates (they already
+        are: a cut wakes its action, and kick keeps a suspended task's candidates; what
+        else changed while the task was suspended woke its actions then). Not every
+        action, as before issue 20: a resumption costs O(cut actions), not O(task length)
+        (the traces are the full scan's, tests/timeline/test_kick_candidates.py)."""
         self.resumed = True
         if self.watch:
-            for i in range(len(self.actions)):
+            for i in self.cut_actions:
                 self.wake(i)
 
     def wake(self, i: int) -> None:

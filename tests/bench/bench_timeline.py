@@ -41,11 +41,13 @@ def _floor(minutes: float, agents: int) -> tuple[float, float, int, float]:
                    python=True)
 
 
-def stage(path: Path, events: Path | None, repeat: int) -> tuple[float, float, int]:
-    """(first run, median of the others, trace events) of build_timeline in process."""
+def stage(path: Path, events: Path | None, repeat: int) -> tuple[float, float, float, int]:
+    """(first run, median of the others, their median CPU time, trace events) of
+    build_timeline in process (CPU time is the steadier figure on a shared machine)."""
     from mpmlc.diagnostics import Sink
     from mpmlc.front import load_document
     from mpmlc.library import load_library
+    from mpmlc.library.types import Library
     from mpmlc.timeline import build_timeline
     from mpmlc.timeline.events import read_events_file
     from mpmlc.timeline.options import TimelineOptions
@@ -53,16 +55,23 @@ def stage(path: Path, events: Path | None, repeat: int) -> tuple[float, float, i
     sink = Sink()
     document = load_document(path, sink, (), False)
     assert document is not None and not sink.has_errors
-    libraries = {e.library_path: load_library(e.library_path, sink) for e in document.entities
-                 if e.animated and e.library_path is not None}
+    libraries: dict[Path | str, Library] = {}
+    for e in document.entities:
+        if e.animated and e.library_path is not None:
+            library = load_library(e.library_path, sink)
+            assert library is not None
+            libraries[e.library_path] = library
     options = TimelineOptions(read_events_file(events, sink), speech_library=None)
-    runs = []
+    runs, cpus = [], []
     for _ in range(repeat + 1):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         timeline = build_timeline(document, libraries, options, sink)
         runs.append(time.perf_counter() - start)
+        cpus.append(time.process_time() - cpu)
         assert timeline is not None and not sink.has_errors
-    return runs[0], statistics.median(runs[1:]), len(timeline.events)
+    assert timeline is not None
+    return runs[0], statistics.median(runs[1:]), statistics.median(cpus[1:]), \
+        len(timeline.events)
 
 
 def paired_bake(tmp: Path, tag: str, path: Path, events: Path | None, minutes: float,
@@ -103,7 +112,8 @@ def simulate_cli(tag: str, path: Path, events: Path | None, repeat: int) -> None
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--no-bake", action="store_true", help="the timeline figures only")
+    parser.add_argument("--no-bake", action="store_true", help="no bakes")
+    parser.add_argument("--stage-only", action="store_true", help="the in-process stage only")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="mpmlc-bench-") as folder:
         tmp = Path(folder)
@@ -112,15 +122,17 @@ def main() -> None:
             docs[minutes] = (write(tmp / f"events_{minutes}.mpml", event_presentation(minutes)),
                              write(tmp / f"events_{minutes}.txt", outside_events(minutes)))
         hour = write(tmp / "one_agent_60.mpml", long_presentation(60, agents=1))
-        for minutes, (path, events) in docs.items():
-            first, median, count = stage(path, events, args.repeat)
-            emit(f"timeline_{minutes}min_stage_first", first, "s")
-            emit(f"timeline_{minutes}min_stage", median, "s")
-            emit(f"timeline_{minutes}min_events", count, "events")
-        first, median, count = stage(hour, None, max(1, args.repeat // 2))
-        emit("timeline_60min_one_agent_stage_first", first, "s")
-        emit("timeline_60min_one_agent_stage", median, "s")
-        emit("timeline_60min_one_agent_events", count, "events")
+        runs: list[tuple[str, Path, Path | None, int]] = [
+            (f"timeline_{m}min", *docs[m], args.repeat) for m in docs]
+        runs.append(("timeline_60min_one_agent", hour, None, max(1, args.repeat // 2)))
+        for tag, path, events, repeat in runs:
+            first, median, cpu, count = stage(path, events, repeat)
+            emit(f"{tag}_stage_first", first, "s")
+            emit(f"{tag}_stage", median, "s")
+            emit(f"{tag}_stage_cpu", cpu, "s")
+            emit(f"{tag}_events", count, "events")
+        if args.stage_only:
+            return
         simulate_cli("simulate_10min", *docs[10], args.repeat)
         simulate_cli("simulate_60min_one_agent", hour, None, max(1, args.repeat // 2))
         if args.no_bake:
