@@ -35,9 +35,7 @@ REQUIRED_BONES = ("hips", "spine", "head", "leftUpperArm", "leftLowerArm", "left
 EXPRESSIONS = ("aa", "ih", "ou", "ee", "oh", "blink", "closed")
 _V1_TO_JOINT = {f"{s}Thumb{new}": f"{s}Thumb{old}" for s in ("left", "right")
                 for new, old in (("Metacarpal", "Proximal"), ("Proximal", "Intermediate"))}
-# each bone and the child it points at (VRM 1.0 names): the spine, limbs, fingers, feet;
-# LIMBS: the bones whose direction the VRM T-pose fixes (arms, hands, fingers, thumbs,
-# legs), so every avatar points them alike (a neck or a foot rests as each body has it)
+# each bone and the child it points at (VRM 1.0 names): the spine, limbs, fingers, feet
 BONE_CHILD = {"hips": "spine", "spine": "chest", "chest": "upperChest", "upperChest": "neck",
               "neck": "head"}
 for _s in ("left", "right"):
@@ -49,10 +47,6 @@ for _s in ("left", "right"):
     for _f in ("Index", "Middle", "Ring", "Little"):
         BONE_CHILD.update({f"{_s}{_f}Proximal": f"{_s}{_f}Intermediate",
                            f"{_s}{_f}Intermediate": f"{_s}{_f}Distal"})
-
-LIMBS = {b: c for b, c in BONE_CHILD.items()
-         if not b.endswith(("Shoulder", "Foot")) and b not in ("hips", "spine", "chest",
-                                                               "upperChest", "neck")}
 
 
 def _bake(out: Path, *extra: str) -> subprocess.CompletedProcess[str]:
@@ -161,9 +155,8 @@ def test_three_vrm_loads_the_shipped_avatar(who: str) -> None:
 @pytest.mark.parametrize("who", ["girl", "ken"])
 def test_the_vrma_points_the_bones_of_each_avatar_as_the_glb_does(
         agent: str, who: str, bakes: dict[str, Any]) -> None:
-    """On the avatar of the agent's own character (yuki is the girl), every bone's
-    direction towards its child and every offset of a bone from its parent; on the other
-    avatar, the limbs (their T-pose direction is VRM's, the rest is each body's own)."""
+    """Every bone's direction towards its child, on both avatars; on the avatar of the
+    agent's own character (yuki is the girl) every offset of a bone from its parent too."""
     times = bakes["times"][agent]
     assert len(times) == 12
     played = _play(AVATARS[who], bakes[agent], times)
@@ -171,15 +164,15 @@ def test_the_vrma_points_the_bones_of_each_avatar_as_the_glb_does(
     assert len(played["humanBones"]) == 52
     glb = _glb_positions(bakes["glb"], agent, times)
     own = (agent, who) in (("yuki", "girl"), ("ken", "ken"))
-    worst = _worst(played, glb, list((BONE_CHILD if own else LIMBS).items()))
-    assert len(worst) == (39 if own else 30)
+    worst = _worst(played, glb, list(BONE_CHILD.items()))
+    assert len(worst) == 39
     assert max(worst.values()) < 2.0, sorted(worst.items(), key=lambda kv: -kv[1])[:5]
     if own:  # the same hips height: the hips go where the .glb's go
         hips = np.array(played["normalized"]["hips"])
         assert np.max(np.linalg.norm(hips - glb["hips"], axis=-1)) < 1e-3
         worst = _worst(played, glb, _pairs(played))
         assert len(worst) == 51
-        assert max(worst.values()) < 2.0, sorted(worst.items(), key=lambda kv: -kv[1])[:5]
+    assert max(worst.values()) < 2.0, sorted(worst.items(), key=lambda kv: -kv[1])[:5]
 
 
 @pytest.mark.parametrize("agent", AGENTS)
@@ -203,7 +196,7 @@ def test_the_same_vrma_on_ken_and_on_the_girl_points_the_bones_alike(
     girl = _play(AVATARS["girl"], bakes[agent], times)
     ken = _play(AVATARS["ken"], bakes[agent], times)
     worst = {}
-    for bone, child in LIMBS.items():
+    for bone, child in BONE_CHILD.items():
         a = np.array(girl["normalized"][child]) - np.array(girl["normalized"][bone])
         b = np.array(ken["normalized"][child]) - np.array(ken["normalized"][bone])
         worst[bone] = float(np.max(_angle(a, b)))

@@ -105,7 +105,10 @@ def _joints() -> list[Joint]:
             Joint(f"{side}UpperLeg", "hips", (0.10 * s, -0.055, 0.0)),
             Joint(f"{side}LowerLeg", f"{side}UpperLeg", (0.0, -0.45, 0.006)),
             Joint(f"{side}Foot", f"{side}LowerLeg", (0.0, -0.43, -0.012)),
-            Joint(f"{side}Toes", f"{side}Foot", (0.0, -0.065, 0.14)),
+            # the toes at the girl's pitch (1:2, 26.6 degrees below level): VRM's T-pose
+            # leaves a foot's direction to each body, so a .vrma of one plays the other's
+            # feet off by the difference (24.9 degrees here made it 2.05)
+            Joint(f"{side}Toes", f"{side}Foot", (0.0, -0.07, 0.14)),
         ]
     return [Joint(x.name, x.parent, tuple(float(v) for v in x.t)) for x in j]
 
