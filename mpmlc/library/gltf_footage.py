@@ -31,8 +31,10 @@ import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.footage import Footage, check_finite, check_unit, find_flips, read_regular_file
+from mpmlc.library.gltf_resample import evaluate_sampler as _evaluate  # noqa: F401  (tests)
+from mpmlc.library.gltf_resample import resample_channels
 from mpmlc.library.gltf_shape import cycle_problem, shape_problem
-from mpmlc.motion import quat, sampling
+from mpmlc.motion import quat
 from mpmlc.paths import name_too_long
 
 MAX_BYTES = 512 * 1024 * 1024
@@ -358,28 +360,6 @@ class _Values(Exception):
     """NaN/infinite or non-unit values (LP041)."""
 
 
-def _evaluate(times: np.ndarray, values: np.ndarray, mode: str, grid: np.ndarray,
-              rotation: bool) -> np.ndarray:
-    """A sampler (keys (F, W), or (3F, W) for CUBICSPLINE) at grid times (Q,) -> (Q, W)."""
-    if mode == "STEP":
-        i = np.clip(np.searchsorted(times, grid, side="right") - 1, 0, len(times) - 1)
-        return values[i]
-    if mode == "CUBICSPLINE":
-        a, v, b = values[0::3], values[1::3], values[2::3]  # in-tangent, value, out-tangent
-        if len(times) == 1:
-            return np.broadcast_to(v[0], (len(grid), v.shape[1])).copy()
-        i, s = sampling.segment_positions(times, grid)
-        td = (times[i + 1] - times[i])[:, None]
-        s = s[:, None]
-        s2, s3 = s * s, s * s * s
-        out = ((2 * s3 - 3 * s2 + 1) * v[i] + (s3 - 2 * s2 + s) * td * b[i]
-               + (-2 * s3 + 3 * s2) * v[i + 1] + (s3 - s2) * td * a[i + 1])
-        return quat.normalize(out) if rotation else out
-    if rotation:
-        return sampling.sample_rotations(times, values[:, None, :], grid)[:, 0, :]
-    return sampling.sample_translations(times, values, grid)
-
-
 def gltf_footage(gf: GltfFile, animation: str | None, sink: Sink, span: Span,
                  label: str | None = None) -> Footage | None:
     """One animation (by name, or the first) as a Footage; None with a diagnostic."""
@@ -425,13 +405,18 @@ def _footage(gf: GltfFile, index: int, sink: Sink, span: Span, where: str) -> Fo
     keys: list[tuple[int, str, np.ndarray, np.ndarray, str]] = []
     bad_values = False
     flips: list[tuple[str, float]] = []
+    times_of: dict[int, np.ndarray] = {}  # the channels of an animation share their times
     for node, path, s in wanted:
         sampler = samplers[s]
         mode = sampler.interpolation or "LINEAR"
         if mode not in ("LINEAR", "STEP", "CUBICSPLINE"):
             raise GltfError(f"sampler {s} has interpolation '{mode}'")
         what = f"sampler {s} ({node_name(gf, node)} {path})"
-        t = _times(gf, sampler.input, what)
+        t = times_of.get(sampler.input) if type(sampler.input) is int else None
+        if t is None:
+            t = _times(gf, sampler.input, what)
+            if type(sampler.input) is int:
+                times_of[sampler.input] = t
         v = read_accessor(gf, sampler.output, what)
         width = 4 if path == "rotation" else 3
         per_key = 3 if mode == "CUBICSPLINE" else 1
@@ -456,9 +441,10 @@ def _footage(gf: GltfFile, index: int, sink: Sink, span: Span, where: str) -> Fo
     rot_names: list[str] = []
     rotations: list[np.ndarray] = []
     translations: dict[str, np.ndarray] = {}
-    for node, path, t, v, mode in keys:
+    sampled = resample_channels([(id(t), t, v, mode, path == "rotation")
+                                 for _, path, t, v, mode in keys], grid)
+    for (node, path, *_), values in zip(keys, sampled, strict=True):
         name = node_name(gf, node)
-        values = _evaluate(t, v, mode, grid, path == "rotation")
         if gf.parents.get(node) not in joints:  # a root: fold non-joint ancestors in
             ta, qa = ancestors_transform(gf, node, joints)
             values = quat.multiply(qa, values) if path == "rotation" else \
