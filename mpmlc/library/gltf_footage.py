@@ -56,7 +56,7 @@ class GltfError(Exception):
 @dataclass
 class GltfFile:
     path: Path
-    doc: Any  # pygltflib.GLTF2
+    doc: Any  # gltf_light.GltfObject or pygltflib.GLTF2 (the same attributes)
     buffers: list[bytes | None]
     parents: dict[int, int]  # node -> parent node
 
@@ -129,8 +129,6 @@ def open_gltf(path: Path, sink: Sink, span: Span, label: str | None = None) -> G
 
 
 def _open(path: Path) -> GltfFile:
-    import pygltflib
-
     data = read_regular_file(path, MAX_BYTES)
     bin_chunk = None
     if data[:4] == _GLB_MAGIC or path.suffix.lower() == ".glb":
@@ -148,12 +146,16 @@ def _open(path: Path) -> GltfFile:
     problem = shape_problem(raw)
     if problem:
         raise GltfError(problem)
-    from mpmlc.library.gltf_json import fast_from_json
+    from mpmlc.library.gltf_light import light_from_json
 
-    doc = fast_from_json(raw)
+    doc: Any = light_from_json(raw)  # well-typed JSON: no pygltflib needed
     try:
         if doc is None:  # not sure it is well-typed: pygltflib decides, as always
-            doc = pygltflib.GLTF2.from_json(json.dumps(raw))
+            import pygltflib
+
+            from mpmlc.library.gltf_json import fast_from_json
+
+            doc = fast_from_json(raw) or pygltflib.GLTF2.from_json(json.dumps(raw))
     except (TypeError, ValueError, KeyError, AttributeError) as exc:
         raise GltfError(f"the glTF JSON has the wrong shape ({type(exc).__name__})") from None
     buffers: list[bytes | None] = []
