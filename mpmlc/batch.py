@@ -14,11 +14,8 @@ import signal
 import threading
 import traceback
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from functools import partial
-from multiprocessing import get_context
-from multiprocessing.context import BaseContext
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -27,6 +24,8 @@ from mpmlc.diagnostics.core import mask
 from mpmlc.front.options import FrontOptions
 
 if TYPE_CHECKING:  # bake's options import numpy, which validate must not load
+    from multiprocessing.context import BaseContext
+
     from mpmlc.bake.options import BakeOptions
     from mpmlc.library.types import Library
 
@@ -160,6 +159,8 @@ def _worker_init() -> None:
 
 
 def _context() -> BaseContext:
+    from multiprocessing import get_context  # only with workers: 15 ms a one-file run skips
+
     # fork is fastest and safe while this process has one thread (the CLI's case); with
     # more, a fork server gives clean workers that import mpmlc once each
     if os.name != "posix":
@@ -187,6 +188,8 @@ def run(job: Callable[[Sequence[Path]], list[Outcome]], paths: Sequence[Path],
     removes its partial output), then the interrupt goes on up."""
     if jobs <= 1 or len(paths) <= 1:
         return job(paths)
+    from concurrent.futures import ProcessPoolExecutor
+
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(paths)), mp_context=_context(),
                                initializer=_worker_init)
     dealt = chunks(paths, jobs)

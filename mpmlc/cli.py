@@ -106,7 +106,7 @@ def _emit(report: Report, sink: Sink) -> int:
         click.echo(render_sarif(shown))
     else:
         blocks = render_text(shown, SourceCache(sink.redact))
-        if report.color:
+        if report.color and blocks:  # nothing to print: no rich to import (20 ms)
             from rich.console import Console
             from rich.text import Text
 

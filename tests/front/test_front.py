@@ -170,11 +170,13 @@ def test_spans_inside_multiline_actions_and_references(tmp_path: Path) -> None:
 
 
 def test_validate_loads_no_numpy(tmp_path: Path) -> None:
+    # nor rich (nothing to colour) nor the worker pool (one file): the fixed cost of a run
     path = tmp_path / "hello.mpml"
     path.write_text(PUBLISHED.format(password=""), encoding="utf-8")
     code = (f"import sys\nfrom mpmlc.cli import main\nsys.argv=['mpmlc','validate',{str(path)!r}]\n"
             "try:\n    main()\nexcept SystemExit:\n    pass\n"
-            "bad=[m for m in sys.modules if m.split('.')[0] in ('numpy','pygltflib','xmlschema')]\n"
+            "bad=[m for m in sys.modules if m.split('.')[0] in ('numpy','pygltflib','xmlschema',"
+            "'rich','multiprocessing','concurrent')]\n"
             "print(bad)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
