@@ -7,6 +7,7 @@ error (one line, and `--debug` for the traceback).
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 import traceback
 from collections.abc import Callable, Iterator, Sequence
@@ -27,6 +28,9 @@ from mpmlc.diagnostics.render import (
     summary,
 )
 from mpmlc.diagnostics.report import Report, make_report, visible
+
+# OpenBLAS starts a thread per core at numpy's import (0.1 s CPU); mpmlc's tiny matrices use one
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 F = TypeVar("F", bound=Callable[..., Any])
 

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -153,3 +156,16 @@ def test_an_outside_event_after_the_end_is_a_warning() -> None:
     inside = runner.invoke(main, ["simulate", sample, "--event", f"user_waves@{end - 0.2:.3f}",
                                   "--no-color"])
     assert inside.exit_code == 0 and "T310" not in inside.stderr
+
+
+def test_cli_asks_for_one_blas_thread_unless_told() -> None:
+    # numpy's OpenBLAS would start a thread per core at import (0.1 s CPU a run, for
+    # nothing: the arrays are tiny matrices); a user's own setting is kept
+    code = "import os, mpmlc.cli; print(os.environ['OPENBLAS_NUM_THREADS'])"
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "1"
+    out = subprocess.run([sys.executable, "-c", code], env={**env, "OPENBLAS_NUM_THREADS": "3"},
+                         capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "3"
