@@ -1,6 +1,8 @@
-"""glTF 2.0 (.gltf, .glb) through pygltflib: a skin as a skeleton (with its mesh), and
-animations as footage.
+"""glTF 2.0 (.gltf, .glb) through pygltflib's object model: a skin as a skeleton (with its
+mesh), and animations as footage.
 
+- Objects: well-typed JSON as `gltf_light` objects (pygltflib's fields, without importing
+  it); anything else decoded by pygltflib itself.
 - Containers: JSON .gltf with embedded (data: URI) or external buffers (resolved relative
   to the file, refused when they leave its folder), and GLB (header, JSON chunk, BIN
   chunk), each length checked before it is trusted.
