@@ -128,7 +128,7 @@ def test_the_cycle_test_sees_a_late_import() -> None:
 
 READERS = {"mpmlc.xmlsafe", "mpmlc.library.reader", "mpmlc.library.load",
            "mpmlc.library.skeleton", "mpmlc.library.gltf_footage", "mpmlc.library.bvh",
-           "mpmlc.library.gltf_json", "mpmlc.library.model", "mpmlc.library.footage",
+           "mpmlc.library.gltf_light", "mpmlc.library.model", "mpmlc.library.footage",
            "mpmlc.front.libdecl", "mpmlc.front.source", "mpmlc.vrm.read", "mpmlc.vrm.body"}
 
 

@@ -155,9 +155,7 @@ def _open(path: Path) -> GltfFile:
         if doc is None:  # not sure it is well-typed: pygltflib decides, as always
             import pygltflib
 
-            from mpmlc.library.gltf_json import fast_from_json
-
-            doc = fast_from_json(raw) or pygltflib.GLTF2.from_json(json.dumps(raw))
+            doc = pygltflib.GLTF2.from_json(json.dumps(raw))
     except (TypeError, ValueError, KeyError, AttributeError) as exc:
         raise GltfError(f"the glTF JSON has the wrong shape ({type(exc).__name__})") from None
     buffers: list[bytes | None] = []

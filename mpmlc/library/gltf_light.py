@@ -4,9 +4,9 @@ Reading footage and models needs only attribute access to the glTF's objects
 (``doc.accessors[i].count``, ``prim.attributes.POSITION``). pygltflib costs about 60 ms to
 import (dataclasses_json, marshmallow) on every simulate that loads a library. When every
 key of the JSON is a field of its class in `gltf_fields.FIELDS` and every value has
-exactly the field's type (the test `gltf_json.fast_from_json` makes), this builds objects
-whose attributes equal those of ``pygltflib.GLTF2.from_json`` (tests/library/
-test_gltf_light.py compares them on every glTF in the repository); anything else returns
+exactly the field's type, this builds objects whose attributes equal those of
+``pygltflib.GLTF2.from_json`` (tests/library/test_gltf_light.py compares them on every
+glTF in the repository); anything else returns
 None and the caller goes through pygltflib as before, so odd and hostile files behave
 exactly as they did.
 """
