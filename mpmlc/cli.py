@@ -415,10 +415,9 @@ def describe(library: str, **common: Any) -> None:
 
     LIB is a library.xml, a folder holding one, or a bundled character (`girl`, `ken`)."""
     from mpmlc.describe import describe as run_describe
-    from mpmlc.describe import library_argument
 
     def body(sink: Sink) -> None:
-        text = run_describe(library_argument(library), sink)
+        text = run_describe(library, sink)
         if text is not None:
             click.echo(text, nl=False)
     _run(make_report(**common), body)

@@ -101,15 +101,16 @@ def _call_example(motion: MotionDecl) -> str:
 
 
 def describe_library(decl: LibraryDecl, picture: Picture | None = None,
-                     heading: str | None = None) -> str:
-    """The library as Markdown: an overview table, then one section per motion."""
+                     heading: str | None = None, note: str | None = None) -> str:
+    """The library as Markdown: an overview table, then one section per motion; `note`,
+    a sentence under the heading."""
     gestures = [m for m in decl.motions if m.kind == "gesture"]
     secondary = [m for m in decl.motions if m.kind != "gesture"]
     name = decl.path.parent.name if decl.path.name == "library.xml" else decl.path.name
     summary = (f"Skeleton `{decl.skeleton}`, transition rate {_number(decl.transition_rate)} "
                f"s/(rad m); {_count(len(gestures), 'gesture')}, "
                f"{_count(len(secondary), 'secondary motion')}.")
-    lines = [f"## `{heading or name}`", "", summary, ""]
+    lines = [f"## `{heading or name}`", "", *([note, ""] if note else []), summary, ""]
     if gestures:
         lines += ["| gesture | adverbs | phases (for `align`) | call with the defaults |",
                   "|---|---|---|---|"]
@@ -146,11 +147,21 @@ def library_argument(text: str) -> Path:
     return path / "library.xml" if path.is_dir() else path
 
 
-def describe(path: Path, sink: Sink) -> str | None:
-    """The Markdown of one library, or None (with diagnostics) when it does not read."""
+def describe(argument: str, sink: Sink) -> str | None:
+    """The Markdown of the library `argument` names (`library_argument`), or None (with
+    diagnostics) when it does not read. A bundled character that plays another's library
+    heads the page with a sentence saying so: `describe ken` is not titled as the girl's."""
     from mpmlc.library import read_library_decl
+    from mpmlc.paths import bundled_resources
 
+    path = library_argument(argument)
     decl = read_library_decl(path, sink)
     if decl is None or sink.has_errors:
         return None
+    played = path.parent.name
+    if path.name == "library.xml" and not Path(argument).exists() and argument != played \
+            and path.parent.parent == bundled_resources():
+        return describe_library(decl, heading=argument, note=(
+            f"`{argument}` has no library of its own: it plays `{played}`'s, retargeted "
+            "onto its skeleton."))
     return describe_library(decl)

@@ -54,5 +54,7 @@ def test_describe_ken_lists_the_gestures_he_plays() -> None:
 
     result = CliRunner().invoke(main, ["describe", "ken"])
     assert result.exit_code == 0, result.output
+    assert result.output.startswith("## `ken`\n\n`ken` has no library of its own: it plays "
+                                    "`girl`'s, retargeted onto its skeleton.\n")
     for gesture in ("hello", "beat", "show_size", "point", "fold_arms", "shrug"):
         assert f"`{gesture}`" in result.output
