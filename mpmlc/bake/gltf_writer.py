@@ -176,12 +176,15 @@ def body_mesh(baked: BakedTrack) -> SkinnedMesh:
 
 
 def lip_sync(track: EntityTrack) -> str | None:
-    """How the track's character moves its mouth: "morph" (viseme targets, or a VRM
-    avatar's aa, ih, ou, ee, oh expressions), "jaw", or None (neither; the bake notes
-    it, G506)."""
+    """How the track's character moves its mouth in its own file and in a .vrma: "morph"
+    (a VRM avatar's aa, ih, ou, ee, oh expressions; another model's viseme targets),
+    "jaw", or None (neither; the bake notes it, G506)."""
     skeleton = track.library.skeleton
-    if has_visemes(skeleton.mesh) or (skeleton.avatar is not None
-                                      and skeleton.avatar.info.mouth()):
+    if skeleton.avatar is not None:  # its mouth is its expressions (bake/avatar.py)
+        by_morphs = bool(skeleton.avatar.info.mouth())
+    else:
+        by_morphs = has_visemes(skeleton.mesh)
+    if by_morphs:
         return "morph"
     return "jaw" if jaw_joint(skeleton) is not None else None
 
@@ -288,8 +291,7 @@ def _avatar_entity(timeline: Timeline, entry: BakedTrack, times: _Times, toleran
     # channels wherever the pose leaves the file's own rest (its nodes keep that rest)
     rest = np.array(skeleton.bind, dtype=np.float64, copy=True)
     rest[root] = avatar.root_local[1]
-    mouth = avatar.info.mouth()
-    if not mouth:  # lip sync by the jaw, where there is one
+    if lip_sync(entry.track) != "morph":  # lip sync by the jaw, where there is one
         rotations = jaw_rotations(timeline, entity.name, skeleton, entry.times, rotations)
     channels = build_channels(replace(entry, rotations=rotations,
                                       root_translation=root_translation),

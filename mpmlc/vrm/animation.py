@@ -32,8 +32,8 @@ import pygltflib
 
 from mpmlc.bake.evaluate import BakedTrack
 from mpmlc.bake.gltf_pack import Accessor, Animation, Channel, Node, Scene, pack
-from mpmlc.bake.gltf_writer import placement
-from mpmlc.bake.mouth import has_visemes, jaw_rotations, morph_weights
+from mpmlc.bake.gltf_writer import lip_sync, placement
+from mpmlc.bake.mouth import jaw_rotations, morph_weights
 from mpmlc.library.humanoid import HumanoidMap, guess_map
 from mpmlc.library.types import Skeleton
 from mpmlc.motion import quat
@@ -97,7 +97,7 @@ def build_vrma(timeline: Timeline, baked: BakedTrack, version: str) -> Scene:
     bones = {vrm1_name(b): j for b, j in humanoid.bones.items() if vrm1_name(b) in BONES_V1}
     rest_world, rest_pos = _rest_pose(baked, bones)
     rotations = baked.rotations
-    if not has_visemes(baked.skeleton.mesh):  # the jaw opens as in the glTF bake
+    if lip_sync(baked.track) != "morph":  # the jaw opens as in the glTF bake
         rotations = jaw_rotations(timeline, entity.name, baked.skeleton, baked.times, rotations)
     world = world_rotations(np.asarray(baked.skeleton.parents), rotations)  # (F, J, 4)
     offset, turn = _placement(baked)

@@ -15,7 +15,7 @@ from click.testing import CliRunner
 
 from mpmlc.cli import main
 from tests.vrm.gltf_fk import World, load, vrm_bones
-from tests.vrm.vrm_fixtures import MORPHS, read_glb, vrm0, vrm10
+from tests.vrm.vrm_fixtures import MORPHS, edited, read_glb, vrm0, vrm10
 
 DOCUMENT = """<?xml version="1.0" encoding="UTF-8"?>
 <MPML3D version="1.0">
@@ -260,3 +260,31 @@ def test_ken_as_a_vrm_moves_as_ken_as_a_glb(folder: Path) -> None:
     np.testing.assert_allclose(avatar.pos[:, bones["hips"]], plain.pos[:, by_name["hips"]],
                                atol=1e-6)
     _kept(read_glb(KEN)[0], avatar.doc)
+
+
+def test_a_vrm_avatar_speaks_through_its_expressions_not_also_its_jaw(folder: Path) -> None:
+    """An avatar whose mouth expressions bind morph targets of its own names (VRoid's
+    Fcl_MTH_A, ...) and whose humanoid has a jaw: the mouth moves by the expressions
+    only, in the .vrm and in the .vrma alike. The .vrma used to decide by the mesh's
+    target names and opened the jaw on top of the aa expression."""
+    vroid = {"aa": "Fcl_MTH_A", "ih": "Fcl_MTH_I", "ou": "Fcl_MTH_U", "ee": "Fcl_MTH_E",
+             "oh": "Fcl_MTH_O", "closed": "Fcl_MTH_Close", "blink": "Fcl_EYE_Close"}
+
+    def jawed(doc: dict[str, Any]) -> None:
+        mesh = doc["meshes"][0]
+        mesh["extras"]["targetNames"] = [vroid[n] for n in mesh["extras"]["targetNames"]]
+        head = next(i for i, n in enumerate(doc["nodes"]) if n.get("name") == "J_Bip_Head")
+        doc["nodes"].append({"name": "J_Bip_Jaw", "translation": [0.0, 0.02, 0.03]})
+        doc["nodes"][head].setdefault("children", []).append(len(doc["nodes"]) - 1)
+        doc["extensions"]["VRMC_vrm"]["humanoid"]["humanBones"]["jaw"] = {
+            "node": len(doc["nodes"]) - 1}
+
+    edited(folder / "girl10.vrm", folder / "jawed.vrm", jawed)
+    for out in ("jawed_out.vrm", "jawed_out.vrma"):
+        code, stdout, target = bake(folder, str(folder / "jawed.vrm"), out)
+        assert code == 0, stdout
+        doc, _ = read_glb(target)
+        jaw = next(i for i, n in enumerate(doc["nodes"]) if n.get("name") in ("J_Bip_Jaw", "jaw"))
+        moved = [c for a in doc["animations"] for c in a["channels"]
+                 if c["target"].get("node") == jaw]
+        assert moved == [], out
