@@ -27,6 +27,21 @@ BONES: tuple[str, ...] = (
     *(s + limb for s in SIDES for limb in _LIMBS),
     *(s + f + p for s in SIDES for f in _FINGERS for p in _FINGER_PARTS))
 
+# VRM 1.0 names the thumb's three bones Metacarpal, Proximal, Distal; the canonical names
+# above are VRM 0.x's Proximal, Intermediate, Distal (the only names the versions differ in)
+_THUMB_V1 = {f"{s}Thumb{old}": f"{s}Thumb{new}" for s in SIDES for old, new in
+             (("Proximal", "Metacarpal"), ("Intermediate", "Proximal"), ("Distal", "Distal"))}
+
+
+def vrm1_name(bone: str) -> str:
+    """The VRM 1.0 name of a canonical humanoid bone (only the thumbs differ).
+
+    >>> vrm1_name("leftThumbProximal"), vrm1_name("leftThumbIntermediate"), vrm1_name("hips")
+    ('leftThumbMetacarpal', 'leftThumbProximal', 'hips')
+    """
+    return _THUMB_V1.get(bone, bone)
+
+
 # the bones without which gestures cannot be carried over (the issue's list)
 REQUIRED: tuple[str, ...] = ("hips", "spine", "head", "leftUpperArm", "leftLowerArm",
                              "leftHand", "rightUpperArm", "rightLowerArm", "rightHand")

@@ -34,13 +34,13 @@ from mpmlc.bake.evaluate import BakedTrack
 from mpmlc.bake.gltf_pack import Accessor, Animation, Channel, Node, Scene, pack
 from mpmlc.bake.gltf_writer import lip_sync, placement
 from mpmlc.bake.mouth import jaw_rotations, morph_weights
-from mpmlc.library.humanoid import HumanoidMap, guess_map
+from mpmlc.library.humanoid import HumanoidMap, guess_map, vrm1_name
 from mpmlc.library.types import Skeleton
 from mpmlc.motion import quat
 from mpmlc.motion.retarget import world_positions, world_rotations
 from mpmlc.speech.visemes import BLINK, VISEMES
 from mpmlc.timeline.types import Timeline
-from mpmlc.vrm.bones import BONES_V1, present_parent, t_pose, vrm1_name
+from mpmlc.vrm.bones import BONES_V1, present_parent, t_pose
 
 EXTENSION = "VRMC_vrm_animation"
 PRESETS = ("aa", "ih", "ou", "ee", "oh", "blink", "happy", "angry", "sad", "relaxed",

@@ -2,7 +2,7 @@
 
 mpmlc's canonical humanoid names (`mpmlc.library.humanoid.BONES`) spell the thumb as
 VRM 0.x does (Proximal, Intermediate, Distal); VRM 1.0 names the same three bones
-Metacarpal, Proximal, Distal. `vrm1_name` converts. `PARENT` is VRM 1.0's humanoid
+Metacarpal, Proximal, Distal. `library.humanoid.vrm1_name` converts. `PARENT` is VRM 1.0's humanoid
 hierarchy (VRMC_vrm-1.0 humanoid.md): a file that lacks a bone hangs its children on
 the nearest ancestor it has, as three-vrm's loaders do.
 
@@ -24,32 +24,18 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from mpmlc.library.humanoid import SIDES
 from mpmlc.motion import quat
 from mpmlc.motion.retarget import shortest_arc
 
-_SIDES = ("left", "right")
 _FINGERS = ("Index", "Middle", "Ring", "Little")
-_THUMB_V0_TO_V1 = {"Proximal": "Metacarpal", "Intermediate": "Proximal", "Distal": "Distal"}
-
-
-def vrm1_name(bone: str) -> str:
-    """The VRM 1.0 name of an mpmlc humanoid bone (only the thumbs differ).
-
-    >>> vrm1_name("leftThumbProximal"), vrm1_name("leftThumbIntermediate"), vrm1_name("hips")
-    ('leftThumbMetacarpal', 'leftThumbProximal', 'hips')
-    """
-    for side in _SIDES:
-        for old, new in _THUMB_V0_TO_V1.items():
-            if bone == f"{side}Thumb{old}":
-                return f"{side}Thumb{new}"
-    return bone
 
 
 def _parents() -> dict[str, str | None]:
     parent: dict[str, str | None] = {
         "hips": None, "spine": "hips", "chest": "spine", "upperChest": "chest",
         "neck": "upperChest", "head": "neck", "jaw": "head"}
-    for s in _SIDES:
+    for s in SIDES:
         parent.update({
             f"{s}Eye": "head", f"{s}UpperLeg": "hips", f"{s}LowerLeg": f"{s}UpperLeg",
             f"{s}Foot": f"{s}LowerLeg", f"{s}Toes": f"{s}Foot", f"{s}Shoulder": "upperChest",
@@ -77,7 +63,7 @@ def present_parent(bone: str, present: Mapping[str, object]) -> str | None:
 
 # The child whose direction a bone points along (first one present wins)
 _AIM: dict[str, tuple[str, ...]] = {}
-for _s in _SIDES:
+for _s in SIDES:
     _AIM.update({
         f"{_s}UpperArm": (f"{_s}LowerArm",), f"{_s}LowerArm": (f"{_s}Hand",),
         f"{_s}UpperLeg": (f"{_s}Foot", f"{_s}LowerLeg"),

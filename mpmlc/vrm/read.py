@@ -18,16 +18,13 @@ from pathlib import Path
 from typing import Any
 
 from mpmlc.diagnostics import Code, Sink, Span, codes
-from mpmlc.library.humanoid import BONES, SIDES
+from mpmlc.library.humanoid import BONES, SIDES, vrm1_name
 from mpmlc.vrm.avatar import PRESETS, Expression, LookAt, MorphBind, VrmInfo
 
 MAX_BYTES = 512 * 2**20  # a .vrm beyond this is refused before reading it
 
-# VRM 1.0 spells the thumb differently: Metacarpal, Proximal, Distal
-_THUMB_10 = {s + "Thumb" + new: s + "Thumb" + old for s in SIDES
-             for new, old in (("Metacarpal", "Proximal"), ("Proximal", "Intermediate"),
-                              ("Distal", "Distal"))}
-BONES_10: dict[str, str] = {**{b: b for b in BONES if "Thumb" not in b}, **_THUMB_10}
+# each version's bone name -> the canonical one (VRM 1.0 spells the thumb differently)
+BONES_10: dict[str, str] = {vrm1_name(b): b for b in BONES}
 BONES_0X: dict[str, str] = {b: b for b in BONES}
 
 _LIMBS = tuple(s + p for s in SIDES for p in ("UpperArm", "LowerArm", "Hand", "UpperLeg",

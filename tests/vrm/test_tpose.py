@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mpmlc.library.humanoid import vrm1_name
 from mpmlc.motion import quat
-from mpmlc.vrm.bones import BONES_V1, PARENT, present_parent, t_pose, vrm1_name
+from mpmlc.vrm.bones import BONES_V1, PARENT, present_parent, t_pose
 
 FINGERS = ("Index", "Middle", "Ring", "Little")
 
