@@ -12,15 +12,13 @@ avatar's, and each proxy becomes the avatar node it stands for.
 
 from __future__ import annotations
 
-import base64
 import copy
 import json
-import struct
 from typing import Any
 
 import numpy as np
 
-from mpmlc.bake.gltf_pack import Node
+from mpmlc.bake.gltf_pack import Node, data_uri, glb_container, gltf_text
 from mpmlc.motion import quat
 from mpmlc.vrm.avatar import VrmAvatar
 
@@ -165,12 +163,6 @@ def merged_document(avatar: VrmAvatar, new: dict[str, Any], new_blob: bytes
 def document_bytes(doc: dict[str, Any], blob: bytes, binary: bool) -> bytes:
     """A merged document as GLB (a .vrm, .glb) or as a .gltf with the buffer embedded."""
     if not binary:
-        doc["buffers"][0]["uri"] = ("data:application/octet-stream;base64,"
-                                    + base64.b64encode(blob).decode("ascii"))
-        return (json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False)
-                + "\n").encode("utf-8")
-    text = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode("utf-8")
-    text += b" " * (-len(text) % 4)
-    chunks = struct.pack("<I4s", len(text), b"JSON") + text
-    chunks += struct.pack("<I4s", len(blob), b"BIN\x00") + blob
-    return struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks
+        doc["buffers"][0]["uri"] = data_uri(blob)
+        return gltf_text(doc)
+    return glb_container(json.dumps(doc, separators=(",", ":"), allow_nan=False).encode(), blob)

@@ -308,9 +308,9 @@ def json_dict(gltf: pygltflib.GLTF2) -> dict[str, Any]:
     return result
 
 
-def to_glb(gltf: pygltflib.GLTF2, blob: bytes) -> bytes:
-    """A binary glTF: header, JSON chunk (space padded), BIN chunk (zero padded)."""
-    text = _json_bytes(gltf)
+def glb_container(text: bytes, blob: bytes) -> bytes:
+    """A binary glTF of compact JSON `text` and `blob`: header, JSON chunk (space
+    padded), BIN chunk (zero padded; none for an empty blob)."""
     text += b" " * (-len(text) % 4)
     chunks = struct.pack("<I4s", len(text), b"JSON") + text
     if blob:
@@ -318,10 +318,23 @@ def to_glb(gltf: pygltflib.GLTF2, blob: bytes) -> bytes:
     return struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks
 
 
+def data_uri(blob: bytes) -> str:
+    """A buffer embedded in a text glTF."""
+    return "data:application/octet-stream;base64," + base64.b64encode(blob).decode("ascii")
+
+
+def gltf_text(data: dict[str, Any]) -> bytes:
+    """A text glTF's bytes: the JSON indented for a reader, UTF-8, a final newline."""
+    return (json.dumps(data, indent=1, ensure_ascii=False, allow_nan=False) + "\n").encode("utf-8")
+
+
+def to_glb(gltf: pygltflib.GLTF2, blob: bytes) -> bytes:
+    """A binary glTF of the document and its buffer."""
+    return glb_container(_json_bytes(gltf), blob)
+
+
 def to_gltf(gltf: pygltflib.GLTF2, blob: bytes) -> bytes:
     """A text glTF with the buffer embedded as a base64 data URI."""
     if gltf.buffers:
-        gltf.buffers[0].uri = ("data:application/octet-stream;base64,"
-                               + base64.b64encode(blob).decode("ascii"))
-    data = json.loads(_json_bytes(gltf))
-    return (json.dumps(data, indent=1, ensure_ascii=False, allow_nan=False) + "\n").encode("utf-8")
+        gltf.buffers[0].uri = data_uri(blob)
+    return gltf_text(json.loads(_json_bytes(gltf)))
