@@ -33,7 +33,6 @@ import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.library.footage import Footage, check_finite, check_unit, find_flips, read_regular_file
-from mpmlc.library.gltf_resample import evaluate_sampler as _evaluate  # noqa: F401  (tests)
 from mpmlc.library.gltf_resample import resample_channels
 from mpmlc.library.gltf_shape import cycle_problem, shape_problem
 from mpmlc.motion import quat

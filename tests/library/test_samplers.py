@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mpmlc.library.gltf_footage import _evaluate
+from mpmlc.library.gltf_resample import evaluate_sampler as _evaluate
 from mpmlc.library.skeleton import limb_lengths, rest_positions
 from mpmlc.motion import quat
 
