@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -142,13 +143,20 @@ class TransitionPlan:
 class TransitionTiming:
     """Eq. 5 for one pair of junctions: what a transition's duration needs, and what
     `plan_from_timing` builds the rest of the plan from. ``end_rotations (J, 4)``: ``C_E``
-    in the hemisphere of ``C_S``; ``durations (J+1,)``; ``duration``: ``dur_max``."""
+    in the hemisphere of ``C_S``; ``durations (J+1,)``; ``duration``: ``dur_max``.
+
+    `plan` is built on first use: the timeline needs only the duration of most
+    transitions (`simulate` none of their curves), the bake every one, once."""
 
     start: Junction
     end: Junction
     end_rotations: np.ndarray
     durations: np.ndarray
     duration: float
+
+    @cached_property
+    def plan(self) -> TransitionPlan:
+        return plan_from_timing(self)
 
 
 def time_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: float = 0.5,

@@ -43,14 +43,12 @@ from mpmlc.library.types import Library, MotionData
 from mpmlc.motion.phases import plan_interruption
 from mpmlc.motion.transition import (
     Junction,
-    TransitionPlan,
     TransitionTiming,
     junction_from_poses,
-    plan_from_timing,
     time_transition,
 )
 from mpmlc.timeline.clock import Clock
-from mpmlc.timeline.poses import H, PoseCache
+from mpmlc.timeline.poses import GestureProfile, H, PoseCache
 from mpmlc.timeline.segments import (
     GestureSegment,
     RestSegment,
@@ -101,10 +99,14 @@ class _Gesture:
 @dataclass(eq=False)
 class _Transition:
     start: float
-    plan: TransitionPlan
+    timing: TransitionTiming  # its plan (the curve) is built when first evaluated
     target: GestureRequest | None
     start_junction: Junction
     end: float = math.inf
+
+    @property
+    def duration(self) -> float:
+        return self.timing.duration
 
 
 _Piece = _Rest | _Gesture | _Transition
@@ -147,7 +149,7 @@ class Body:
         if isinstance(p, _Rest):
             return RestSegment(p.start, end, p.rotations, p.root)
         if isinstance(p, _Transition):
-            return TransitionSegment(p.start, end, p.plan,
+            return TransitionSegment(p.start, end, p.timing,
                                      p.target.label if p.target else "rest")
         kt, kv = p.clock.arrays()
         return GestureSegment(p.start, end, p.request.motion, p.request.adverbs,
@@ -207,7 +209,7 @@ class Body:
         while self._outbox:
             self._outbox.pop(0)()
 
-    def _profile(self, req: GestureRequest) -> Callable[[np.ndarray], np.ndarray]:
+    def _profile(self, req: GestureRequest) -> GestureProfile:
         return self.cache.profile(req.motion, req.adverbs, self.state.curves())
 
     def _open_gesture(self, req: GestureRequest, t: float, first: int) -> None:
@@ -235,13 +237,11 @@ class Body:
         values = req.adverbs.values(np.array([t]), self.state.curves())
         return self.cache.entry(req.motion, values)
 
-    def _plan(self, start: Junction, ts: float, target: GestureRequest | None) -> TransitionPlan:
-        return plan_from_timing(self._timing(start, ts, target))
-
     def _timing(self, start: Junction, ts: float,
                 target: GestureRequest | None) -> TransitionTiming:
         """Eq. 5 towards `target` (None: rest). A target styled by a ramping state is
-        timed by a fixed point on its end time; only the last timing becomes a plan."""
+        timed by a fixed point on its end time; the plan is built from the last timing
+        only, when the curve is first evaluated."""
         sk = self.library.skeleton
         k = self.library.transition_rate
         if target is None:
@@ -268,11 +268,11 @@ class Body:
         self._close(t)
         if isinstance(cur, _Gesture):
             self._end_request(cur.request, t, True)
-        plan = self._plan(junction, t, target)
+        timing = self._timing(junction, t, target)
         if target is not None and target.entry_start is None:
             target.entry_start = t
-        self.pieces.append(_Transition(t, plan, target, junction))
-        self._trace(t, "transition", target, duration=float(plan.duration),
+        self.pieces.append(_Transition(t, timing, target, junction))
+        self._trace(t, "transition", target, duration=float(timing.duration),
                     to=target.motion.name if target else "rest", reason=reason)
 
     # -- requests -------------------------------------------------------------------------
@@ -293,11 +293,11 @@ class Body:
                 return
             if cur.start == t:  # re-plan the transition that starts now
                 self._end_request(cur.target, t, True)
-                cur.plan = self._plan(cur.start_junction, t, req)
+                cur.timing = self._timing(cur.start_junction, t, req)
                 cur.target = req
                 if req is not None and req.entry_start is None:
                     req.entry_start = t
-                self._trace(t, "transition", req, duration=float(cur.plan.duration),
+                self._trace(t, "transition", req, duration=float(cur.duration),
                             to=req.motion.name if req else "rest", reason="replan")
                 return
             self._trace(t, "interrupted", cur.target, during="transition",
@@ -356,7 +356,7 @@ class Body:
             tn = float(cur.clock.tn_at(np.array([t]))[0])
             if plan_interruption(tn, cur.request.motion.vital, cur.request.motion.hold).delayed:
                 return None
-        elif cur.start + cur.plan.duration <= t:
+        elif cur.start + cur.duration <= t:
             return None
         return self._timing(self._junction_backward(t), t, req).duration
 
@@ -383,7 +383,7 @@ class Body:
                     and cur.clock.crossings.get(cur.stop, math.inf) > t)
         return (isinstance(cur, _Transition) and cur.target is not None
                 and parameter in cur.target.adverbs.parameters
-                and t < cur.start + cur.plan.duration)
+                and t < cur.start + cur.duration)
 
     def state_changed(self, parameter: str, t: float) -> None:
         """A ramp of `parameter` starts at `t`."""
@@ -393,9 +393,9 @@ class Body:
                 cur.clock.integrate(t, self._profile(cur.request), cur.stop, cur.skip, None,
                                     self.limit)
         elif (isinstance(cur, _Transition) and cur.target is not None
-              and parameter in cur.target.adverbs.parameters and t < cur.start + cur.plan.duration):
+              and parameter in cur.target.adverbs.parameters and t < cur.start + cur.duration):
             if cur.start == t:
-                cur.plan = self._plan(cur.start_junction, t, cur.target)
+                cur.timing = self._timing(cur.start_junction, t, cur.target)
             else:
                 self._start_transition(t, cur.target, reason="restyle")
         self._flush()
@@ -406,7 +406,7 @@ class Body:
         if isinstance(cur, _Rest):
             return math.inf
         if isinstance(cur, _Transition):
-            return cur.start + cur.plan.duration
+            return cur.start + cur.duration
         if cur.next_b > cur.stop:
             return math.inf
         return cur.clock.crossings.get(cur.next_b, math.inf)

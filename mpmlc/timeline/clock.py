@@ -11,19 +11,39 @@ linear, which is exact for piecewise-constant rates. Evaluating `t_n` interpolat
 knots, so the phase times in the trace, the body's schedule and the baked poses agree
 to the bit, whatever the fps. A jump is two knots at the same time; at that time the
 value after the jump is taken.
+
+Where the profile holds (no adverb bound to a state, or every bound state between its
+ramps: `Profile.held`), every step has the same rates, so `t_n` is linear within each
+phase and the stretch is integrated in closed form: a knot at each crossing and one
+where the stretch ends (the first grid point at or after the next ramp's start, from
+which the grid takes over). This is the grid's result without its rounding (which adds
+each step's increment, about 1e-16 per step), and needs a few Python floats per phase
+instead of a knot per step.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from typing import Protocol
 
 import numpy as np
 
 GRID_STEP = 1.0 / 240.0
 _CHUNK = 256  # grid steps whose profiles are computed at once
 
-Profile = Callable[[np.ndarray], np.ndarray]  # grid times (S,) -> blended boundaries (S, P)
+
+
+class Profile(Protocol):
+    """A gesture's blended phase boundaries over time (timeline/poses.GestureProfile)."""
+
+    def __call__(self, grid: np.ndarray) -> np.ndarray:
+        """Grid times (S,) -> blended boundaries (S, P)."""
+        ...
+
+    def held(self, t: float) -> tuple[list[float] | None, float]:
+        """``(phase lengths (n,), until)`` when the profile is one from `t` until
+        `until`; ``(None, when)`` when it changes at `t`, until at least `when`."""
+        ...
 
 
 def interpolate_knots(kt: np.ndarray, kv: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -137,6 +157,50 @@ class Clock:
         self.phases.extend([m] * ahead)
         return ahead
 
+    def _held_run(self, lengths: list[float], end: float, t: float, tn: float, m: int,
+                  stop: int, skip: frozenset[int], jump_now: tuple[float, int] | None,
+                  limit: float) -> tuple[float, float, int, tuple[float, int] | None]:
+        """From `(t, tn, m)` with the same phase `lengths` in every step up to the grid
+        point `end`: each crossing (skipping, forced jumps) as the step loop of
+        `integrate` takes it within a step, then a knot at `end` if it is reached.
+        Returns the new `(t, tn, m, jump_now)`."""
+        n = self.n
+        while m < stop and t <= limit:
+            length = lengths[m]
+            need = ((m + 1) / n - tn) * n * length if length > 0.0 else 0.0
+            forced = jump_now is not None and jump_now[0] < end
+            bound = max(jump_now[0], t) if forced and jump_now is not None else end
+            if t + need <= bound:
+                t = t + need
+                m += 1
+                tn = self._enter(t, m)
+                if m < stop and m in skip:
+                    self.jumped.add(m)
+                    m += 1
+                    tn = self._enter(t, m)
+                continue
+            tn = tn + (bound - t) / (n * length)
+            t = bound
+            self._knot(t, tn, m)
+            if not forced or jump_now is None:
+                break  # at `end`: the grid goes on from here
+            for p in range(m, jump_now[1]):
+                self.jumped.add(p)
+            m = jump_now[1]
+            tn = self._enter(t, m)
+            jump_now = None
+        return t, tn, m, jump_now
+
+    def _grid_point_from(self, t: float) -> tuple[int, float]:
+        """The first grid point at or after `t`: its index and time."""
+        h = GRID_STEP
+        k = math.floor((t - self.anchor) / h)
+        while self.anchor + k * h < t:
+            k += 1
+        while k > 0 and self.anchor + (k - 1) * h >= t:
+            k -= 1
+        return k, self.anchor + k * h
+
     def integrate(self, since: float, profile: Profile, stop: int, skip: frozenset[int],
                   jump_now: tuple[float, int] | None, limit: float) -> None:
         """(Re)compute the knots after `since` up to boundary `stop`.
@@ -153,11 +217,25 @@ class Clock:
         cache_k = -1
         cache: np.ndarray | None = None
         ends = np.zeros(0)
+        ramp_until = -math.inf  # the profile changes (a ramp) until at least this time
         while m < stop and t <= limit:
             g_next = self.anchor + (k + 1) * h
             if g_next <= t:
                 k += 1
                 continue
+            g = self.anchor + k * h
+            if g >= ramp_until:
+                lengths, until = profile.held(g)
+                if lengths is None:
+                    ramp_until = until
+                else:
+                    end_k, end = ((0, math.inf) if until == math.inf
+                                  else self._grid_point_from(until))
+                    t, tn, m, jump_now = self._held_run(lengths, end, t, tn, m, stop, skip,
+                                                        jump_now, limit)
+                    if t == end:  # the grid goes on from `end` (what held() then says)
+                        k = end_k
+                    continue
             if cache is None or not (cache_k <= k < cache_k + _CHUNK):
                 cache_k = k
                 steps = k + np.arange(_CHUNK + 1, dtype=np.float64)

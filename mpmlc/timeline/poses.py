@@ -12,11 +12,14 @@ check its id), so a hit returns exactly the bits a fresh computation would:
   state a gesture's adverbs are bound to holds its value over the chunk, the adverb
   values of the chunk are one row repeated (`StateCurve.holds`), and the boundaries are
   those of the first chunk computed with that row: the same input gives the same bits.
+- `held_lengths`: the blended phase lengths at one row of adverb values, for the
+  stretches of a clock where the bound states hold (`GestureProfile.held`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -24,7 +27,6 @@ from mpmlc.library.types import MotionData
 from mpmlc.motion.blend import evaluate_blend
 from mpmlc.motion.timewarp import normalised_from_blended
 from mpmlc.motion.transition import Junction, junction_from_poses
-from mpmlc.timeline.clock import Profile
 from mpmlc.timeline.state import AdverbSpec
 from mpmlc.timeline.types import StateCurve
 
@@ -49,6 +51,7 @@ class PoseCache:
         self._end_poses: dict[tuple[int, bytes, bytes],
                               tuple[MotionData, np.ndarray, np.ndarray]] = {}
         self._profiles: dict[tuple[int, bytes, int], tuple[MotionData, np.ndarray]] = {}
+        self._lengths: dict[tuple[int, bytes], tuple[MotionData, list[float]]] = {}
 
     def entry(self, m: MotionData, values: np.ndarray) -> Junction:
         """`C_E` of motion `m` at adverb values `values (1, D)`: poses at t, t + H, t + 2H
@@ -84,26 +87,66 @@ class PoseCache:
         return rot, root
 
     def profile(self, m: MotionData, adverbs: AdverbSpec,
-                curves: Mapping[str, StateCurve]) -> Profile:
-        """The clock's profile of a gesture of `m` styled by `adverbs` under `curves`:
-        grid times (S,) -> blended boundaries (S, P)."""
+                curves: Mapping[str, StateCurve]) -> GestureProfile:
+        """The clock's profile of a gesture of `m` styled by `adverbs` under `curves`."""
+        return GestureProfile(self, m, adverbs, curves)
+
+    def held_chunk(self, m: MotionData, row: np.ndarray, size: int,
+                   compute: Callable[[], np.ndarray]) -> np.ndarray:
+        """The boundaries over a chunk of `size` grid steps whose adverb values are all
+        `row (1, D)`: `compute()` once per row and size."""
+        key = (id(m), row.tobytes(), size)
+        hit = self._profiles.get(key)
+        if hit is not None and hit[0] is m:
+            return hit[1]
+        out = compute()
+        _frozen(out)
+        self._profiles[key] = (m, out)
+        return out
+
+    def held_lengths(self, m: MotionData, values: np.ndarray) -> list[float]:
+        """The blended phase lengths (n,) of `m` at adverb values `values (1, D)`."""
+        key = (id(m), values.tobytes())
+        hit = self._lengths.get(key)
+        if hit is not None and hit[0] is m:
+            return hit[1]
+        lengths: list[float] = np.diff(m.blended_boundaries(values)[0]).tolist()
+        self._lengths[key] = (m, lengths)
+        return lengths
+
+
+class GestureProfile:
+    """A gesture's blended phase boundaries over presentation time, for its clock
+    (clock.py): over a grid chunk (`__call__`), or, where every state its adverbs are
+    bound to holds, as one set of phase lengths and how long they hold (`held`)."""
+
+    def __init__(self, cache: PoseCache, m: MotionData, adverbs: AdverbSpec,
+                 curves: Mapping[str, StateCurve]) -> None:
+        self.cache, self.motion, self.adverbs, self.curves = cache, m, adverbs, curves
+        self.params = adverbs.parameters
+
+    def held(self, t: float) -> tuple[list[float] | None, float]:
+        """``(phase lengths, until)`` when the adverbs give one value from `t` until
+        `until` (a bound state's next ramp; inf: none is known); ``(None, when)`` when a
+        bound state ramps at `t`, `when` the end of that ramp."""
+        until = math.inf
+        for p in self.params:
+            holding, when = self.curves[p].hold_span(t)
+            if not holding:
+                return None, when
+            until = min(until, when)
+        values = self.adverbs.values(np.array([t]), self.curves)
+        return self.cache.held_lengths(self.motion, values), until
+
+    def __call__(self, grid: np.ndarray) -> np.ndarray:
+        """Grid times (S,) -> blended boundaries (S, P)."""
+        m, adverbs, curves, cache = self.motion, self.adverbs, self.curves, self.cache
         if not adverbs.bound:
             prof = m.blended_boundaries(adverbs.values(np.zeros(1), {}))
-            return lambda grid: np.broadcast_to(prof, (grid.shape[0], prof.shape[1]))
-        params = adverbs.parameters
-
-        def profile(grid: np.ndarray) -> np.ndarray:
-            first, last = float(grid[0]), float(grid[-1])
-            if not all(curves[p].holds(first, last) for p in params):
-                return m.blended_boundaries(adverbs.values(grid, curves))
-            row = adverbs.values(grid[:1], curves)
-            key = (id(m), row.tobytes(), grid.shape[0])
-            hit = self._profiles.get(key)
-            if hit is not None and hit[0] is m:
-                return hit[1]
-            # the values over the grid are `row` repeated: computed as before, once
-            out = m.blended_boundaries(adverbs.values(grid, curves))
-            _frozen(out)
-            self._profiles[key] = (m, out)
-            return out
-        return profile
+            return np.broadcast_to(prof, (grid.shape[0], prof.shape[1]))
+        first, last = float(grid[0]), float(grid[-1])
+        if not all(curves[p].holds(first, last) for p in self.params):
+            return m.blended_boundaries(adverbs.values(grid, curves))
+        # the values over the grid are `row` repeated: computed as before, once
+        return cache.held_chunk(m, adverbs.values(grid[:1], curves), grid.shape[0],
+                                lambda: m.blended_boundaries(adverbs.values(grid, curves)))

@@ -25,7 +25,7 @@ import numpy as np
 
 from mpmlc.library.types import MotionData
 from mpmlc.motion.blend import evaluate_blend
-from mpmlc.motion.transition import TransitionPlan, evaluate_transitions
+from mpmlc.motion.transition import TransitionPlan, TransitionTiming, evaluate_transitions
 from mpmlc.timeline.clock import interpolate_knots
 from mpmlc.timeline.state import AdverbSpec
 from mpmlc.timeline.types import Segment, StateCurve
@@ -90,13 +90,18 @@ class GestureSegment:
 
 @dataclass(frozen=True)
 class TransitionSegment:
-    """The compound C1 transition curve of motion.md section 4, started at `start`."""
+    """The compound C1 transition curve of motion.md section 4, started at `start`: its
+    timing (eq. 5), whose plan is built when the curve is first evaluated."""
 
     start: float
     end: float
-    plan: TransitionPlan
+    timing: TransitionTiming
     target: str = "rest"  # the gesture it leads into (its label), or "rest"
     kind: str = "transition"
+
+    @property
+    def plan(self) -> TransitionPlan:
+        return self.timing.plan
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return evaluate_segments((self,), times, clamp=False)

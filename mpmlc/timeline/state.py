@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -88,6 +89,14 @@ class AdverbSpec:
         """The values without bindings: literal, else default (once per spec)."""
         return np.where(np.isnan(self.literal), self.default, self.literal)
 
+    @cached_property
+    def _lo(self) -> list[float]:
+        return [float(x) for x in self.lo]
+
+    @cached_property
+    def _hi(self) -> list[float]:
+        return [float(x) for x in self.hi]
+
     @property
     def parameters(self) -> frozenset[str]:
         return frozenset(p for _, p, _ in self.bound)
@@ -97,6 +106,12 @@ class AdverbSpec:
         times = np.asarray(times, dtype=np.float64).reshape(-1)
         out = np.empty((times.shape[0], self.literal.shape[0]))
         out[:] = self._base
+        if times.shape[0] == 1:  # one time: in Python floats, the same bits
+            t = float(times[0])
+            for d, param, mapping in self.bound:
+                out[0, d] = mapped_at(mapping, curves[param].value_at(t), self._lo[d],
+                                      self._hi[d])
+            return out
         for d, param, mapping in self.bound:
             x = curves[param].values(times)
             out[:, d] = mapped(mapping, x, self.lo[d], self.hi[d])
@@ -124,6 +139,31 @@ def mapped(mapping: tuple[float, ...], x: np.ndarray, lo: float, hi: float) -> n
         sign = np.sign(lead) * np.sign(x[bad]) ** degree
         y[bad] = np.where(sign >= 0, np.inf, -np.inf)
     return np.clip(y, lo, hi)
+
+
+def mapped_at(mapping: tuple[float, ...], x: float, lo: float, hi: float) -> float:
+    """`mapped` at one state value, in Python floats: Horner's rule as `np.polyval`
+    computes it (``y = y * x + c`` from ``y = 0``), the same saturation, then `np.clip`'s
+    max and min, so the same bits.
+
+    >>> [mapped_at((1.0, 0.0, 0.0), x, 0.0, 10.0) for x in (2.0, 1e308, -1e308)]
+    [4.0, 10.0, 10.0]
+    """
+    y = 0.0
+    for c in mapping:
+        y = y * x + c
+    if not math.isfinite(y):
+        nonzero = [i for i, c in enumerate(mapping) if c != 0.0]
+        lead = mapping[nonzero[0]] if nonzero else 0.0
+        degree = len(mapping) - 1 - (nonzero[0] if nonzero else 0)
+        sign = _sign(lead) * _sign(x) ** degree
+        y = math.inf if sign >= 0 else -math.inf
+    y = y if y >= lo else lo
+    return y if y <= hi else hi
+
+
+def _sign(x: float) -> float:
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
 def adverb_spec(entity: Entity, motion: MotionData,

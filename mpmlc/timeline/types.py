@@ -80,9 +80,61 @@ class StateCurve:
         t0, t1 = self.ramps[i][0], self.ramps[i][1]
         return t1 <= t0 or first >= t1
 
+    def hold_span(self, t: float) -> tuple[bool, float]:
+        """Whether the curve holds from `t` on, and until when: ``(True, the next ramp's
+        start after t, or inf)``, else ``(False, the end of the ramp under way)`` (ramps
+        out of order: ``(False, inf)``, never looked at). What the gesture clock asks to
+        integrate a held stretch in closed form.
+
+        >>> c = StateCurve("arousal", 0.0, ((1.0, 3.0, 0.0, 1.0), (5.0, 5.0, 1.0, 0.5)))
+        >>> [c.hold_span(t) for t in (0.0, 1.0, 2.0, 3.0, 5.0)]
+        [(True, 1.0), (False, 3.0), (False, 3.0), (True, 5.0), (True, inf)]
+        """
+        if not self.ramps:
+            return True, math.inf
+        if not self._starts[1]:
+            return False, math.inf
+        after = bisect.bisect_right(self._start_list, t)
+        until = self._start_list[after] if after < len(self.ramps) else math.inf
+        if after == 0:
+            return True, until
+        t0, t1 = self.ramps[after - 1][0], self.ramps[after - 1][1]
+        if t1 <= t0 or t >= t1:
+            return True, until
+        return False, t1
+
     @cached_property
     def _start_list(self) -> list[float]:
         return [r[0] for r in self.ramps]
+
+    def value_at(self, t: float) -> float:
+        """`values` at one time, in Python floats: the same IEEE operations in the same
+        order, so the same bits (the timeline asks at one time at every junction, gesture
+        start and end; a numpy call costs more than the arithmetic).
+
+        >>> c = StateCurve("arousal", 0.0, ((1.0, 3.0, 0.0, 1.0), (4.0, 4.0, 1.0, 0.5)))
+        >>> [c.value_at(t) for t in (0.0, 2.0, 3.5, 4.0)]
+        [0.0, 0.5, 1.0, 0.5]
+        """
+        ramp = None
+        if self.ramps and self._starts[1]:
+            i = bisect.bisect_right(self._start_list, t) - 1
+            ramp = self.ramps[i] if i >= 0 else None
+        else:  # out of order: the last ramp in the list begun by t wins, as in `values`
+            for r in self.ramps:
+                if t >= r[0]:
+                    ramp = r
+        if ramp is None:
+            return self.default
+        t0, t1, v0, v1 = ramp
+        if t1 <= t0:
+            return v1
+        u = (t - t0) / (t1 - t0)
+        u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)  # np.clip's max, then min
+        s = u * u * (3.0 - 2.0 * u)
+        if math.isfinite(v1 - v0):
+            return v0 + (v1 - v0) * s
+        return (1.0 - s) * v0 + s * v1
 
     def values(self, times: np.ndarray) -> np.ndarray:
         """The value at each time, (Q,) float64, vectorised.

@@ -108,5 +108,6 @@ def test_motion_imports_numpy_only() -> None:
                 names = [node.module]
             for name in names:
                 top = name.split(".")[0]
-                assert top in {"numpy", "__future__", "dataclasses", "collections", "typing",
-                               "math"} or name.startswith("mpmlc.motion"), (path.name, name)
+                allowed = {"numpy", "__future__", "dataclasses", "collections", "functools",
+                           "typing", "math"}
+                assert top in allowed or name.startswith("mpmlc.motion"), (path.name, name)
