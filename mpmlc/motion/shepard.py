@@ -56,7 +56,7 @@ def _weights_block(diff: Array, d: Array, n: int) -> Array:
     k = d.shape[1]
     other = 1.0 - np.eye(k)
     num = np.einsum("qj,qij->qi", s, (1.0 - cos) * other)
-    den = s @ other  # sum over j != i (scores of 0 drop out of both sums)
+    den = np.einsum("qj,ij->qi", s, other)  # sum over j != i (zero scores drop out)
     t = np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), 0.0)
     w = s * s * (1.0 + t)
     total: Array = np.sum(w, axis=1, keepdims=True)

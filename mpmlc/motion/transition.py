@@ -209,52 +209,66 @@ def plan_from_timing(timing: TransitionTiming) -> TransitionPlan:
     """The fractions and the head and tail Beziers of a timed transition (eq. 6-7), in a
     few calls: both tangent controls in one, the four points on the straight
     interpolation in one slerp (per element, as in `time_transition`)."""
-    start, end, q_e = timing.start, timing.end, timing.end_rotations
-    durations, dur_max = timing.durations, timing.duration
-    q_s = np.asarray(start.rotations, dtype=np.float64)
-    w_s = np.asarray(start.angular_velocity, dtype=np.float64)
-    w_e = np.asarray(end.angular_velocity, dtype=np.float64)
-    p_s = np.asarray(start.translation, dtype=np.float64)
-    v_s = np.asarray(start.velocity, dtype=np.float64)
-    p_e = np.asarray(end.translation, dtype=np.float64)
-    v_e = np.asarray(end.velocity, dtype=np.float64)
+    return plans_from_timings([timing])[0]
+
+
+def plans_from_timings(timings: Sequence[TransitionTiming]) -> list[TransitionPlan]:
+    """`plan_from_timing` of several timings (of one skeleton) in the same few calls, on
+    arrays stacked over the transitions: every operation is per element (or per joint's
+    own 3 or 4 numbers), so each plan has the bits of planning it alone (a bake plans
+    every transition of a track at once; tests/motion/test_transition_exact.py)."""
+    if not timings:
+        return []
+    f64 = np.float64
+    q_s = np.stack([np.asarray(t.start.rotations, dtype=f64) for t in timings])  # (T, J, 4)
+    w_s = np.stack([np.asarray(t.start.angular_velocity, dtype=f64) for t in timings])
+    w_e = np.stack([np.asarray(t.end.angular_velocity, dtype=f64) for t in timings])
+    p_s = np.stack([np.asarray(t.start.translation, dtype=f64) for t in timings])  # (T, 3)
+    v_s = np.stack([np.asarray(t.start.velocity, dtype=f64) for t in timings])
+    p_e = np.stack([np.asarray(t.end.translation, dtype=f64) for t in timings])
+    v_e = np.stack([np.asarray(t.end.velocity, dtype=f64) for t in timings])
+    q_e = np.stack([t.end_rotations for t in timings])
+    durations = np.stack([t.durations for t in timings])  # (T, J + 1)
+    dur_max = np.array([t.duration for t in timings], dtype=f64)[:, None]  # (T, 1)
     f = np.clip(durations / dur_max, MIN_FRACTION, 1.0)
-    f[:-1] = np.maximum(f[:-1], EASE_FRACTION)  # rotations only; the root keeps eq. 5
+    f[:, :-1] = np.maximum(f[:, :-1], EASE_FRACTION)  # rotations only; the root keeps eq. 5
 
     # the tangent controls are capped at MAX_TANGENT_ANGLE: a shorter head (tail) instead
-    speed = np.linalg.norm(np.stack([w_s, w_e]), axis=-1) * dur_max / 3.0  # (2, J)
+    speed = np.linalg.norm(np.stack([w_s, w_e]), axis=-1) * dur_max / 3.0  # (2, T, J)
     cap = np.where(speed > 0.0, MAX_TANGENT_ANGLE / np.where(speed > 0.0, speed, 1.0), 1.0)
-    a0, a1 = np.minimum(f[:-1], cap[0]), np.minimum(f[:-1], cap[1])
-    f0, f1 = np.append(a0, f[-1]), np.append(a1, f[-1])
+    a0, a1 = np.minimum(f[:, :-1], cap[0]), np.minimum(f[:, :-1], cap[1])  # (T, J)
+    f0 = np.concatenate([a0, f[:, -1:]], axis=1)
+    f1 = np.concatenate([a1, f[:, -1:]], axis=1)
 
     # the head/tail Beziers are played over f dur_max seconds: their T
     tangents = quat.multiply(np.stack([q_s, q_e]), quat.exp_map(np.stack([
-        w_s * (a0 * dur_max / 3.0)[:, None], -w_e * (a1 * dur_max / 3.0)[:, None]])))
+        w_s * (a0 * dur_max / 3.0)[..., None], -w_e * (a1 * dur_max / 3.0)[..., None]])))
     on_line = quat.slerp(q_s, q_e, np.stack([2.0 * a0 / 3.0, a0, 1.0 - a1,
-                                             1.0 - 2.0 * a1 / 3.0]))  # (4, J, 4)
-    head_r = np.stack([q_s, tangents[0], on_line[0], on_line[1]])
-    tail_r = np.stack([on_line[2], on_line[3], tangents[1], q_e])
-    ft = f[-1]
+                                             1.0 - 2.0 * a1 / 3.0]))  # (4, T, J, 4)
+    head_r = np.stack([q_s, tangents[0], on_line[0], on_line[1]], axis=1)  # (T, 4, J, 4)
+    tail_r = np.stack([on_line[2], on_line[3], tangents[1], q_e], axis=1)
+    ft = f[:, -1:]
     seg = ft * dur_max
     d = p_e - p_s
     head_t = np.stack([p_s, p_s + v_s * (seg / 3.0), p_s + d * (2.0 * ft / 3.0),
-                       p_s + d * ft])
+                       p_s + d * ft], axis=1)  # (T, 4, 3)
     tail_t = np.stack([p_s + d * (1.0 - ft), p_s + d * (1.0 - 2.0 * ft / 3.0),
-                       p_e - v_e * (seg / 3.0), p_e])
-    return TransitionPlan(
-        start=start,
-        end=end,
-        durations=durations,
-        duration=dur_max,
-        fractions=f,
-        head_fractions=f0,
-        tail_fractions=f1,
-        end_rotations=q_e,
-        head_rotations=head_r,
-        tail_rotations=tail_r,
-        head_translation=head_t,
-        tail_translation=tail_t,
-    )
+                       p_e - v_e * (seg / 3.0), p_e], axis=1)
+    return [TransitionPlan(start=t.start, end=t.end, durations=t.durations,
+                           duration=t.duration, fractions=f[i], head_fractions=f0[i],
+                           tail_fractions=f1[i], end_rotations=t.end_rotations,
+                           head_rotations=head_r[i], tail_rotations=tail_r[i],
+                           head_translation=head_t[i], tail_translation=tail_t[i])
+            for i, t in enumerate(timings)]
+
+
+def plan_all(timings: Sequence[TransitionTiming]) -> list[TransitionPlan]:
+    """Each timing's `plan`; those not built yet are built together
+    (`plans_from_timings`, the same bits) and kept by their timing."""
+    missing = list({id(t): t for t in timings if "plan" not in vars(t)}.values())
+    for timing, plan in zip(missing, plans_from_timings(missing)):
+        vars(timing)["plan"] = plan  # the cached_property's own slot: `timing.plan` from now on
+    return [t.plan for t in timings]
 
 
 def _on_part(line: Array, played: NDArray[np.bool_], controls: Array, owner: NDArray[np.intp],

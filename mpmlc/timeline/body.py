@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from mpmlc.library.types import Library, MotionData
+from mpmlc.motion.blend import evaluate_blend
 from mpmlc.motion.phases import plan_interruption
 from mpmlc.motion.transition import (
     Junction,
@@ -173,7 +174,8 @@ class Body:
         these repeat (see docs/performance.md): each is blended once per body."""
         at = np.array([t])
         values = cur.request.adverbs.values(at, self.state.curves())
-        return self.cache.end_pose(cur.request.motion, values, cur.clock.tn_at(at))
+        return self.cache.end_pose(cur.request.motion, values,
+                                   np.array([cur.clock.tn_one(t)]))
 
     def _starts(self) -> np.ndarray:
         """The pieces' start times (pieces are only ever appended, and keep their start),
@@ -225,7 +227,23 @@ class Body:
         self.current.end = t
 
     def _junction_backward(self, t: float) -> Junction:
-        rot, root = self.evaluate(np.array([t - 2 * H, t - H, t]))
+        times = np.array([t - 2 * H, t - H, t])
+        cur = self.current
+        if isinstance(cur, _Gesture) and cur.start <= times[0]:
+            # inside the gesture that plays: its blend, as `evaluate` would call it (the
+            # same inputs, the same bits), without the segments around it; while the
+            # bound states hold, the three weight rows are one (from the body's cache)
+            req = cur.request
+            curves = self.state.curves()
+            if all(curves[p].holds(float(times[0]), t) for p in req.adverbs.parameters):
+                w = self.cache.weights(req.motion, req.adverbs.values(times[2:], curves))
+                w = np.repeat(w, 3, axis=0)
+            else:
+                w = req.motion.weights(req.adverbs.values(times, curves))
+            rot, root = evaluate_blend(req.motion.tracks, req.motion.boundaries, w,
+                                       np.array([cur.clock.tn_one(x) for x in times.tolist()]))
+        else:
+            rot, root = self.evaluate(times)
         return junction_from_poses(rot, root, H, "backward")
 
     def _entry(self, req: GestureRequest, t: float) -> Junction:
@@ -317,7 +335,7 @@ class Body:
         n = cur.request.motion.phase_count
         if req is None and cur.request.ended:
             return  # already in its last phase, going to rest by itself
-        tn = float(cur.clock.tn_at(np.array([t]))[0])
+        tn = cur.clock.tn_one(t)
         phase = min(math.floor(tn * n + 1e-12), n - 1)
         names = [p.name for p in cur.request.motion.decl.phases]
         self._trace(t, "interrupted", cur.request, phase=names[phase], tn=tn,
@@ -353,7 +371,7 @@ class Body:
             n = cur.request.motion.phase_count
             if cur.pending or cur.clock.crossings.get(n, math.inf) <= t:
                 return None
-            tn = float(cur.clock.tn_at(np.array([t]))[0])
+            tn = cur.clock.tn_one(t)
             if plan_interruption(tn, cur.request.motion.vital, cur.request.motion.hold).delayed:
                 return None
         elif cur.start + cur.duration <= t:

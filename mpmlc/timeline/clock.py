@@ -23,6 +23,7 @@ instead of a knot per step.
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import Protocol
 
@@ -95,6 +96,22 @@ class Clock:
         """`t_n` at `times (Q,)`, linear between knots, clamped at both ends."""
         kt, kv = self.arrays()
         return interpolate_knots(kt, kv, times)
+
+    def tn_one(self, t: float) -> float:
+        """`tn_at` at one time, in Python floats on the knot lists: the same operations
+        as `interpolate_knots`, so the same bits (the body asks at one time at every
+        interruption and gesture end)."""
+        kt, kv = self.times, self.tns
+        if len(kt) == 1 or t >= kt[-1]:
+            return kv[-1]
+        if t < kt[0]:
+            return kv[0]
+        i = min(max(bisect.bisect_right(kt, t) - 1, 0), len(kt) - 2)
+        t0, t1 = kt[i], kt[i + 1]
+        dt = t1 - t0
+        f = (t - t0) / dt if dt > 0.0 else 1.0
+        f = 0.0 if f < 0.0 else (1.0 if f > 1.0 else f)
+        return kv[i] + f * (kv[i + 1] - kv[i])
 
     # -- integration ------------------------------------------------------------------
     def _truncate(self, t: float) -> None:

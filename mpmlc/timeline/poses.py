@@ -3,6 +3,7 @@
 Each is a pure function of numpy inputs, cached by their bytes (and the motion, kept to
 check its id), so a hit returns exactly the bits a fresh computation would:
 
+- `weights`: a motion's Shepard weights at one row of adverb values.
 - `entry`: a gesture's `C_E` (pose and velocity at the start of phase 1), a function of
   the motion and the adverb values; these repeat (literal adverbs, a state that holds
   between ramps).
@@ -52,6 +53,18 @@ class PoseCache:
                               tuple[MotionData, np.ndarray, np.ndarray]] = {}
         self._profiles: dict[tuple[int, bytes, int], tuple[MotionData, np.ndarray]] = {}
         self._lengths: dict[tuple[int, bytes], tuple[MotionData, list[float]]] = {}
+        self._weights: dict[tuple[int, bytes], tuple[MotionData, np.ndarray]] = {}
+
+    def weights(self, m: MotionData, values: np.ndarray) -> np.ndarray:
+        """The Shepard weights (1, K) of `m` at adverb values `values (1, D)`."""
+        key = (id(m), values.tobytes())
+        hit = self._weights.get(key)
+        if hit is not None and hit[0] is m:
+            return hit[1]
+        w = m.weights(values)
+        _frozen(w)
+        self._weights[key] = (m, w)
+        return w
 
     def entry(self, m: MotionData, values: np.ndarray) -> Junction:
         """`C_E` of motion `m` at adverb values `values (1, D)`: poses at t, t + H, t + 2H
@@ -60,7 +73,7 @@ class PoseCache:
         hit = self._entries.get(key)
         if hit is not None and hit[0] is m:
             return hit[1]
-        w = m.weights(values)
+        w = self.weights(m, values)
         prof = (w @ m.boundaries)[0]
         tb = prof[1] + np.array([0.0, H, 2 * H])
         tn = normalised_from_blended(tb, np.broadcast_to(prof, (3, prof.shape[0])))
@@ -80,7 +93,7 @@ class PoseCache:
         hit = self._end_poses.get(key)
         if hit is not None and hit[0] is m:
             return hit[1], hit[2]
-        rot, root = evaluate_blend(m.tracks, m.boundaries, m.weights(values), tn)
+        rot, root = evaluate_blend(m.tracks, m.boundaries, self.weights(m, values), tn)
         rot, root = rot[0], root[0]
         _frozen(rot, root)
         self._end_poses[key] = (m, rot, root)
@@ -110,7 +123,7 @@ class PoseCache:
         hit = self._lengths.get(key)
         if hit is not None and hit[0] is m:
             return hit[1]
-        lengths: list[float] = np.diff(m.blended_boundaries(values)[0]).tolist()
+        lengths: list[float] = np.diff((self.weights(m, values) @ m.boundaries)[0]).tolist()
         self._lengths[key] = (m, lengths)
         return lengths
 

@@ -25,7 +25,12 @@ import numpy as np
 
 from mpmlc.library.types import MotionData
 from mpmlc.motion.blend import evaluate_blend
-from mpmlc.motion.transition import TransitionPlan, TransitionTiming, evaluate_transitions
+from mpmlc.motion.transition import (
+    TransitionPlan,
+    TransitionTiming,
+    evaluate_transitions,
+    plan_all,
+)
 from mpmlc.timeline.clock import interpolate_knots
 from mpmlc.timeline.state import AdverbSpec
 from mpmlc.timeline.types import Segment, StateCurve
@@ -137,7 +142,7 @@ def evaluate_segments(segments: Sequence[Segment], times: np.ndarray,
     # one evaluate_blend call per (motion, samples in use): segments that use different
     # samples stay apart (a one-sample query skips the blend's normalisation)
     batches: dict[tuple[int, bytes], tuple[Any, list[_Part]]] = {}
-    transitions: list[tuple[int, int, TransitionPlan, np.ndarray]] = []
+    transitions: list[tuple[int, int, TransitionTiming, np.ndarray]] = []
     filled: list[tuple[np.ndarray | slice, np.ndarray, np.ndarray]] = []
     for segment, a, b in zip(segments, lo, hi):
         if b <= a:
@@ -149,7 +154,7 @@ def evaluate_segments(segments: Sequence[Segment], times: np.ndarray,
             key = (id(segment.motion), np.any(w > 0.0, axis=0).tobytes())
             batches.setdefault(key, (segment.motion, []))[1].append((a, b, w, tn))
         elif isinstance(segment, TransitionSegment):  # all of them in one call, below
-            transitions.append((a, b, segment.plan, local - segment.start))
+            transitions.append((a, b, segment.timing, local - segment.start))
         elif isinstance(segment, RestSegment):
             filled.append((slice(a, b), segment.rotations, segment.root))
         else:  # another Segment (a test's): its own evaluate
@@ -157,7 +162,7 @@ def evaluate_segments(segments: Sequence[Segment], times: np.ndarray,
     if transitions:
         rows = np.concatenate([np.arange(a, b) for a, b, _, _ in transitions])
         owner = np.concatenate([np.full(b - a, i) for i, (a, b, _, _) in enumerate(transitions)])
-        rot, root = evaluate_transitions([p for _, _, p, _ in transitions], owner,
+        rot, root = evaluate_transitions(plan_all([p for _, _, p, _ in transitions]), owner,
                                          np.concatenate([t for _, _, _, t in transitions]))
         filled.append((rows, rot, root))
     for motion, parts in batches.values():

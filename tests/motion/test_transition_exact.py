@@ -89,3 +89,49 @@ def test_the_reference_tells_a_changed_plan() -> None:
     nudged = np.nextafter(plan.head_rotations, 2.0)
     assert nudged.tobytes() != want["head_rotations"].tobytes()
     assert plan.head_rotations.tobytes() == want["head_rotations"].tobytes()
+
+
+def test_plans_of_many_timings_have_the_bits_of_each_alone() -> None:
+    """plans_from_timings (a bake plans a track's transitions at once) against the
+    one-call-per-control reference for each transition, and the root's head and tail
+    controls against their formulas (motion.md section 4)."""
+    from mpmlc.motion.transition import plans_from_timings
+
+    rng = np.random.default_rng(21)
+    lengths = rng.uniform(0.0, 0.6, 52)
+    pairs = [(_junction(rng, 52, speed), _junction(rng, 52, speed))
+             for speed in (0.0, 0.05, 1.0, 30.0) for _ in range(5)]
+    timings = [time_transition(s, e, lengths, 0.5) for s, e in pairs]
+    plans = plans_from_timings(timings)
+    assert len(plans) == len(pairs)
+    for (start, end), plan in zip(pairs, plans):
+        want = _one_call_each(start, end, lengths, 0.5)
+        for name, value in want.items():
+            got = np.asarray(getattr(plan, name))
+            assert got.shape == value.shape and got.tobytes() == value.tobytes(), name
+        ft, dur = plan.fractions[-1], plan.duration
+        p_s, p_e = start.translation, end.translation
+        d = p_e - p_s
+        head = np.stack([p_s, p_s + start.velocity * (ft * dur / 3.0),
+                         p_s + d * (2.0 * ft / 3.0), p_s + d * ft])
+        tail = np.stack([p_s + d * (1.0 - ft), p_s + d * (1.0 - 2.0 * ft / 3.0),
+                         p_e - end.velocity * (ft * dur / 3.0), p_e])
+        assert plan.head_translation.tobytes() == head.tobytes()
+        assert plan.tail_translation.tobytes() == tail.tobytes()
+    assert plans_from_timings([]) == []
+
+
+def test_plan_all_keeps_each_plan_with_its_timing() -> None:
+    from mpmlc.motion.transition import plan_all, plan_from_timing
+
+    rng = np.random.default_rng(22)
+    lengths = rng.uniform(0.0, 0.6, 5)
+    timings = [time_transition(_junction(rng, 5, 1.0), _junction(rng, 5, 1.0), lengths)
+               for _ in range(4)]
+    first = timings[0].plan  # built on its own, before
+    plans = plan_all([*timings, timings[1]])
+    assert plans[0] is first and plans[1] is plans[4] is timings[1].plan
+    assert all(p is t.plan for p, t in zip(plans, timings))
+    alone = plan_from_timing(timings[2])
+    assert plans[2].head_rotations.tobytes() == alone.head_rotations.tobytes()
+    assert plans[2].tail_translation.tobytes() == alone.tail_translation.tobytes()

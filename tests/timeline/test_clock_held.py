@@ -144,3 +144,20 @@ def test_the_comparison_tells_a_wrong_phase_length() -> None:
     with pytest.raises(AssertionError):
         _agree(closed, grid)
     assert len(closed.times) == 5 and len(grid.times) > 100  # a knot a crossing; a step
+
+
+def test_tn_one_gives_the_bits_of_tn_at() -> None:
+    """The body's one-time `t_n` (Python floats on the knot lists) against the vectorised
+    interpolation, on held and gridded clocks with skips and jumps, at and between knots."""
+    beat, spec = _beat_spec()
+    rng = np.random.default_rng(23)
+    for k in range(40):
+        closed, grid = _pair(float(rng.uniform(0.0, 3.0)),
+                             PoseCache().profile(beat, spec, _curves(rng)),  # type: ignore[arg-type]
+                             skip=frozenset({2}) if k % 2 else frozenset())
+        for clock in (closed, grid):
+            times = np.concatenate([clock.times, rng.uniform(clock.anchor - 0.5,
+                                                             clock.times[-1] + 0.5, 50)])
+            want = clock.tn_at(times)
+            got = np.array([clock.tn_one(t) for t in times.tolist()])
+            assert got.tobytes() == want.tobytes()
