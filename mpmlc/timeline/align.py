@@ -16,8 +16,6 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from mpmlc.diagnostics import codes
 from mpmlc.timeline.body import GestureRequest
 from mpmlc.timeline.runs import ActionKey, ActionRun
@@ -68,7 +66,7 @@ def realign(s: Scheduler, a: ActionRun, t: float) -> float | None:
         d = body.entry_duration(probe, b)
         if d is None:
             return None
-        prof = motion.blended_boundaries(spec.values(np.array([b]), body.state.curves()))[0]
+        prof = motion.blended_boundaries(spec.values_at(b, body.state.curves()))[0]
         return float(b + d + float(prof[k] - prof[1]) - target)
 
     f0 = miss(t)
@@ -114,7 +112,7 @@ def lead_time(s: Scheduler, a: ActionRun, at: float) -> float:
     if k is None:
         return 0.0
     spec = adverb_spec(entity, motion, literals(a))
-    prof = motion.blended_boundaries(spec.values(np.array([at]), body.state.curves()))[0]
+    prof = motion.blended_boundaries(spec.values_at(at, body.state.curves()))[0]
     lead = float(prof[k] - prof[0])
     if k == 0:
         return lead

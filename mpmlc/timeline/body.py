@@ -172,8 +172,7 @@ class Body:
         ``(rotations (J, 4), root (3,))``, read-only: the blend at the adverb values and
         the normalised time at `t` (what its GestureSegment's blend_inputs gives), and
         these repeat (see docs/performance.md): each is blended once per body."""
-        at = np.array([t])
-        values = cur.request.adverbs.values(at, self.state.curves())
+        values = cur.request.adverbs.values_at(t, self.state.curves())
         return self.cache.end_pose(cur.request.motion, values,
                                    np.array([cur.clock.tn_one(t)]))
 
@@ -236,7 +235,7 @@ class Body:
             req = cur.request
             curves = self.state.curves()
             if all(curves[p].holds(float(times[0]), t) for p in req.adverbs.parameters):
-                w = self.cache.weights(req.motion, req.adverbs.values(times[2:], curves))
+                w = self.cache.weights(req.motion, req.adverbs.values_at(t, curves))
                 w = np.repeat(w, 3, axis=0)
             else:
                 w = req.motion.weights(req.adverbs.values(times, curves))
@@ -252,7 +251,7 @@ class Body:
         A function of the motion and the adverb values only, and these repeat (literal
         adverbs, a state that holds between ramps; docs/performance.md), so each pair is
         computed once per body (read-only)."""
-        values = req.adverbs.values(np.array([t]), self.state.curves())
+        values = req.adverbs.values_at(t, self.state.curves())
         return self.cache.entry(req.motion, values)
 
     def _timing(self, start: Junction, ts: float,

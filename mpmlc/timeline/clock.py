@@ -30,7 +30,7 @@ from typing import Protocol
 import numpy as np
 
 GRID_STEP = 1.0 / 240.0
-_CHUNK = 256  # grid steps whose profiles are computed at once
+_CHUNK = 256  # at most this many grid steps' profiles are computed at once
 
 
 
@@ -253,9 +253,12 @@ class Clock:
                     if t == end:  # the grid goes on from `end` (what held() then says)
                         k = end_k
                     continue
-            if cache is None or not (cache_k <= k < cache_k + _CHUNK):
+            if cache is None or not (cache_k <= k < cache_k + cache.shape[1]):
                 cache_k = k
-                steps = k + np.arange(_CHUNK + 1, dtype=np.float64)
+                # the steps up to the ramp's end (the profile may hold from there on)
+                size = (_CHUNK if ramp_until == math.inf
+                        else min(_CHUNK, max(1, math.ceil((ramp_until - g) / h) + 1)))
+                steps = k + np.arange(size + 1, dtype=np.float64)
                 grid = self.anchor + steps[:-1] * h
                 # (n, CHUNK): each phase's blended lengths contiguous, for _advance
                 cache = np.ascontiguousarray(np.diff(profile(grid), axis=1).T)

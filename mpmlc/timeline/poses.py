@@ -9,18 +9,17 @@ check its id), so a hit returns exactly the bits a fresh computation would:
   between ramps).
 - `end_pose`: a gesture's pose at its end, a function of the motion, the adverb values
   and the normalised time.
-- `profile`: the blended phase boundaries over a clock chunk (clock.py). While every
-  state a gesture's adverbs are bound to holds its value over the chunk, the adverb
-  values of the chunk are one row repeated (`StateCurve.holds`), and the boundaries are
-  those of the first chunk computed with that row: the same input gives the same bits.
 - `held_lengths`: the blended phase lengths at one row of adverb values, for the
-  stretches of a clock where the bound states hold (`GestureProfile.held`).
+  stretches of a gesture's clock where the states its adverbs are bound to hold
+  (`GestureProfile.held`, `StateCurve.hold_span`): the clock integrates those in closed
+  form, and asks for the boundaries over grid steps (`GestureProfile.__call__`) only
+  during a ramp.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -51,7 +50,6 @@ class PoseCache:
         self._entries: dict[tuple[int, bytes], tuple[MotionData, Junction]] = {}
         self._end_poses: dict[tuple[int, bytes, bytes],
                               tuple[MotionData, np.ndarray, np.ndarray]] = {}
-        self._profiles: dict[tuple[int, bytes, int], tuple[MotionData, np.ndarray]] = {}
         self._lengths: dict[tuple[int, bytes], tuple[MotionData, list[float]]] = {}
         self._weights: dict[tuple[int, bytes], tuple[MotionData, np.ndarray]] = {}
 
@@ -104,19 +102,6 @@ class PoseCache:
         """The clock's profile of a gesture of `m` styled by `adverbs` under `curves`."""
         return GestureProfile(self, m, adverbs, curves)
 
-    def held_chunk(self, m: MotionData, row: np.ndarray, size: int,
-                   compute: Callable[[], np.ndarray]) -> np.ndarray:
-        """The boundaries over a chunk of `size` grid steps whose adverb values are all
-        `row (1, D)`: `compute()` once per row and size."""
-        key = (id(m), row.tobytes(), size)
-        hit = self._profiles.get(key)
-        if hit is not None and hit[0] is m:
-            return hit[1]
-        out = compute()
-        _frozen(out)
-        self._profiles[key] = (m, out)
-        return out
-
     def held_lengths(self, m: MotionData, values: np.ndarray) -> list[float]:
         """The blended phase lengths (n,) of `m` at adverb values `values (1, D)`."""
         key = (id(m), values.tobytes())
@@ -148,18 +133,14 @@ class GestureProfile:
             if not holding:
                 return None, when
             until = min(until, when)
-        values = self.adverbs.values(np.array([t]), self.curves)
+        values = self.adverbs.values_at(t, self.curves)
         return self.cache.held_lengths(self.motion, values), until
 
     def __call__(self, grid: np.ndarray) -> np.ndarray:
         """Grid times (S,) -> blended boundaries (S, P)."""
-        m, adverbs, curves, cache = self.motion, self.adverbs, self.curves, self.cache
+        m, adverbs, curves = self.motion, self.adverbs, self.curves
         if not adverbs.bound:
             prof = m.blended_boundaries(adverbs.values(np.zeros(1), {}))
             return np.broadcast_to(prof, (grid.shape[0], prof.shape[1]))
-        first, last = float(grid[0]), float(grid[-1])
-        if not all(curves[p].holds(first, last) for p in self.params):
-            return m.blended_boundaries(adverbs.values(grid, curves))
-        # the values over the grid are `row` repeated: computed as before, once
-        return cache.held_chunk(m, adverbs.values(grid[:1], curves), grid.shape[0],
-                                lambda: m.blended_boundaries(adverbs.values(grid, curves)))
+        # the clock asks only over a ramp: where the states hold it asks `held`
+        return m.blended_boundaries(adverbs.values(grid, curves))

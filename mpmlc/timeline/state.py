@@ -39,6 +39,19 @@ class StateStore:
         # the curves are immutable: one object per curve until a ramp changes it (the
         # timeline asks for snapshots at every junction and clock chunk)
         self._curves: dict[str, StateCurve] = {}
+        self._specs: dict[tuple[int, tuple[tuple[str, float], ...]],
+                          tuple[MotionData, AdverbSpec]] = {}
+
+    def adverb_spec(self, motion: MotionData, literals: Mapping[str, float]) -> AdverbSpec:
+        """`adverb_spec` of this entity, once per motion and literal arguments (a
+        presentation calls the same gestures again and again; a spec is immutable)."""
+        key = (id(motion), tuple(literals.items()))
+        hit = self._specs.get(key)
+        if hit is not None and hit[0] is motion:
+            return hit[1]
+        spec = adverb_spec(self.entity, motion, literals)
+        self._specs[key] = (motion, spec)
+        return spec
 
     def curve(self, name: str) -> StateCurve:
         c = self._curves.get(name)
@@ -89,6 +102,14 @@ class AdverbSpec:
         """The values without bindings: literal, else default (once per spec)."""
         return np.where(np.isnan(self.literal), self.default, self.literal)
 
+    def values_at(self, t: float, curves: Mapping[str, StateCurve]) -> np.ndarray:
+        """`values` at one time: `(1, D)`, in Python floats (the same bits)."""
+        out = self._base[None].copy()
+        for d, param, mapping in self.bound:
+            out[0, d] = mapped_at(mapping, curves[param].value_at(t), self._lo[d],
+                                  self._hi[d])
+        return out
+
     @cached_property
     def _lo(self) -> list[float]:
         return [float(x) for x in self.lo]
@@ -104,14 +125,10 @@ class AdverbSpec:
     def values(self, times: np.ndarray, curves: Mapping[str, StateCurve]) -> np.ndarray:
         """Adverb values at `times (Q,)`: `(Q, D)` float64."""
         times = np.asarray(times, dtype=np.float64).reshape(-1)
+        if times.shape[0] == 1:
+            return self.values_at(float(times[0]), curves)
         out = np.empty((times.shape[0], self.literal.shape[0]))
         out[:] = self._base
-        if times.shape[0] == 1:  # one time: in Python floats, the same bits
-            t = float(times[0])
-            for d, param, mapping in self.bound:
-                out[0, d] = mapped_at(mapping, curves[param].value_at(t), self._lo[d],
-                                      self._hi[d])
-            return out
         for d, param, mapping in self.bound:
             x = curves[param].values(times)
             out[:, d] = mapped(mapping, x, self.lo[d], self.hi[d])

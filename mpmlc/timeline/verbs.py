@@ -17,8 +17,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, assert_never
 
-import numpy as np
-
 from mpmlc.diagnostics import codes
 from mpmlc.front.model import Argument
 from mpmlc.front.nodes import (
@@ -33,7 +31,6 @@ from mpmlc.front.nodes import (
 from mpmlc.library.types import MotionData
 from mpmlc.timeline.body import Body, GestureRequest
 from mpmlc.timeline.runs import ActionRun
-from mpmlc.timeline.state import adverb_spec
 from mpmlc.timeline.types import Caption, Spoken
 
 if TYPE_CHECKING:  # the scheduler calls these with itself; no import at run time
@@ -131,10 +128,10 @@ def _gesture(s: Scheduler, a: ActionRun, node: Gesture, t: float) -> None:
         s.trace(t, who, "start", r.task.name, a.label, verb=node.verb)
         finish(s, a, t)
         return
-    spec = adverb_spec(entity, motion, literals(a))
+    spec = s.stores[who].adverb_spec(motion, literals(a))
     # the adverbs the gesture starts with (literal, bound or default), so that a
     # binding's effect can be read off the trace
-    values = spec.values(np.array([t]), s.stores[who].curves())[0]
+    values = spec.values_at(t, s.stores[who].curves())[0]
     s.trace(t, who, "start", r.task.name, a.label, verb=node.verb,
             **{f"adverb:{adv.name}": float(v) for adv, v in zip(motion.decl.adverbs, values)})
     align = motion.decl.phase_index(a.action.align) if a.action.align else None

@@ -1,8 +1,7 @@
 """The body's caches (timeline/poses.py) give exactly the bits of a fresh computation.
 
 `StateCurve.holds` says when a curve gives one value over a window; the clock's profile
-of a gesture whose bound states hold over a chunk is then taken from the first chunk
-computed with the same adverb values."""
+of a gesture whose bound states hold is one set of phase lengths until the next ramp."""
 
 from __future__ import annotations
 
@@ -50,7 +49,10 @@ def test_holds_at_the_edges_of_a_ramp() -> None:
     assert not unordered.holds(7.0, 8.0)  # not looked at: computed as before
 
 
-def test_profile_cache_gives_the_fresh_bits() -> None:
+def test_held_profile_is_the_profile_while_the_states_hold() -> None:
+    """GestureProfile.held: where both bound states hold, the phase lengths of the grid
+    profile at every step up to `until` (the next ramp's start), computed once per row;
+    inside a ramp, None and the ramp's end."""
     lib = synthetic_library()
     beat = lib.motions["beat"]
     d = len(beat.decl.adverbs)
@@ -61,17 +63,17 @@ def test_profile_cache_gives_the_fresh_bits() -> None:
     curves = {"volume_state": StateCurve("volume_state", 0.5, ((2.0, 3.0, 0.5, 0.9),
                                                                (9.0, 9.0, 0.9, 0.1))),
               "tempo_state": StateCurve("tempo_state", 0.3, ((4.5, 6.0, 0.3, 0.8),))}
-    cache = PoseCache()
-    profile = cache.profile(beat, spec, curves)
-    results = {}
-    for anchor in (0.0, 0.013, 1.9, 3.1, 4.0, 6.2, 7.0, 8.5, 9.0, 12.0, 12.3):
-        grid = anchor + np.arange(256, dtype=np.float64) * GRID_STEP
-        got = profile(grid)
-        fresh = beat.blended_boundaries(spec.values(grid, curves))
-        assert got.tobytes() == fresh.tobytes(), anchor
-        results[anchor] = got
-    # chunks in the same hold share one computation; chunks in a ramp are computed anew
-    assert results[0.0] is results[0.013]
-    assert results[6.2] is results[7.0]
-    assert results[9.0] is results[12.0] is results[12.3]
-    assert results[1.9] is not results[0.0] and results[4.0] is not results[3.1]
+    profile = PoseCache().profile(beat, spec, curves)
+    expected_until = {0.0: 2.0, 1.9: 2.0, 3.1: 4.5, 6.2: 9.0, 9.0: np.inf, 12.0: np.inf}
+    for start, until in expected_until.items():
+        lengths, got_until = profile.held(start)
+        assert lengths is not None and got_until == until, start
+        grid = start + np.arange(0, 256, dtype=np.float64) * GRID_STEP
+        grid = grid[grid < until]
+        fresh = np.diff(beat.blended_boundaries(spec.values(grid, curves)), axis=1)
+        # (to rounding: BLAS sums a one-row product in another order than a many-row one)
+        assert np.allclose(fresh, np.broadcast_to(lengths, fresh.shape), rtol=0,
+                           atol=1e-14), start
+    assert profile.held(0.0)[0] is profile.held(1.0)[0]  # one computation per row
+    assert profile.held(2.5) == (None, 3.0) and profile.held(5.0) == (None, 6.0)
+    assert profile.held(4.5) == (None, 6.0)  # a ramp that starts now is under way
