@@ -41,6 +41,15 @@ def identity(shape: int | tuple[int, ...] = ()) -> Array:
     return out
 
 
+# the Hamilton product's four terms of each output component, in the order written in
+# `multiply`: term k multiplies a[_TERM_A[k]] by b[_TERM_B[k, c]] with sign _TERM_SIGN[k, c]
+_TERM_A = np.array([3, 0, 1, 2])
+_TERM_B = np.array([[0, 1, 2, 3], [3, 2, 1, 0], [2, 3, 0, 1], [1, 0, 3, 2]])
+_TERM_SIGN = np.array([[1.0, 1.0, 1.0, 1.0], [1.0, -1.0, 1.0, -1.0],
+                       [1.0, 1.0, -1.0, -1.0], [-1.0, 1.0, 1.0, -1.0]])
+_SMALL_PRODUCT = 4096  # elements of both inputs: above, the (..., 4, 4) terms cost memory
+
+
 def multiply(a: ArrayLike, b: ArrayLike) -> Array:
     """Hamilton product ``a * b`` (apply ``b`` first, then ``a``); broadcasting ``(..., 4)``.
 
@@ -50,6 +59,13 @@ def multiply(a: ArrayLike, b: ArrayLike) -> Array:
     """
     a = _f(a)
     b = _f(b)
+    if a.size + b.size <= _SMALL_PRODUCT:
+        # the timeline's junctions and transitions: four terms at once instead of 16
+        # products and 12 sums on strided slices. The same bits: a product of the same
+        # two numbers (times +-1, exact), summed left to right as below (x - y is x + -y)
+        p = a[..., _TERM_A, None] * (b[..., _TERM_B] * _TERM_SIGN)  # (..., term, out)
+        result: Array = ((p[..., 0, :] + p[..., 1, :]) + p[..., 2, :]) + p[..., 3, :]
+        return result
     ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
     out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.float64)
