@@ -93,6 +93,9 @@ def shepard_weights(samples: ArrayLike, queries: ArrayLike, lo: ArrayLike,
         d = np.linalg.norm(diff, axis=-1)
         nearest = np.argmin(d, axis=1)
         exact = d[np.arange(d.shape[0]), nearest] < EXACT_DISTANCE
+        if not exact.any():  # the usual case: every row blended, no rows picked out
+            out[a : a + block] = _weights_block(diff, d, n)
+            continue
         w = np.zeros_like(d)
         if np.any(~exact):
             w[~exact] = _weights_block(diff[~exact], d[~exact], n)

@@ -87,3 +87,19 @@ def test_symmetric_two_samples() -> None:
     w = shepard_weights([[0.0], [1.0]], [[0.5], [0.25]], [0.0], [1.0])
     assert np.allclose(w[0], [0.5, 0.5])
     assert w[1, 0] > w[1, 1]
+
+
+def test_a_row_has_the_same_bits_whatever_else_is_in_the_call() -> None:
+    """Weights are per row: a query's weights are the same bits alone, among others, and
+    beside a query that sits on a sample (which takes the masked path)."""
+    rng = np.random.default_rng(41)
+    samples = rng.uniform(size=(6, 2))
+    queries = rng.uniform(size=(50, 2))
+    lo, hi = np.zeros(2), np.ones(2)
+    together = shepard_weights(samples, queries, lo, hi)
+    with_exact = shepard_weights(samples, np.vstack([queries, samples[2:3]]), lo, hi)
+    assert with_exact[:50].tobytes() == together.tobytes()
+    assert with_exact[50].tolist() == [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    for i in range(0, 50, 7):
+        alone = shepard_weights(samples, queries[i:i + 1], lo, hi)
+        assert alone.tobytes() == together[i:i + 1].tobytes()
