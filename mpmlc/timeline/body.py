@@ -163,7 +163,7 @@ class Body:
         times = np.asarray(times, dtype=np.float64).reshape(-1)
         starts = self._starts()
         idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.pieces) - 1)
-        used = [self.pieces[int(i)] for i in np.unique(idx)]
+        used = [self.pieces[i] for i in sorted(set(idx.tolist()))]  # (np.unique imports numpy.ma)
         return evaluate_segments([self._segment(p, p.end) for p in used], times,
                                  (self.rest_rotations, self.rest_root), clamp=False)
 

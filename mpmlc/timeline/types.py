@@ -164,7 +164,7 @@ class StateCurve:
                 # the ramps that some time falls in are computed, not every ramp at every
                 # time (a long presentation has hundreds)
                 which = np.searchsorted(starts, times, side="right") - 1
-                for i in np.unique(which[which >= 0]).tolist():
+                for i in sorted(set(which[which >= 0].tolist())):  # not np.unique: numpy.ma
                     t0, t1, v0, v1 = self.ramps[i]
                     mask = which == i
                     tm = times[mask]
