@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import secrets
 import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -38,7 +37,7 @@ def _existing_mode(path: Path) -> int:
 def _temporary(path: Path) -> Path:
     """A fresh hidden name beside ``path`` (created with O_EXCL by the caller)."""
     folder = path.parent if str(path.parent) else Path(".")
-    return folder / f".{path.name}.{secrets.token_hex(6)}.part"
+    return folder / f".{path.name}.{os.urandom(6).hex()}.part"  # secrets.token_hex's
 
 
 @contextmanager

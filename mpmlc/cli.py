@@ -9,7 +9,6 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-import traceback
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, NoReturn, TypeVar
@@ -140,6 +139,8 @@ def _run(report: Report, body: Callable[[Sink], None]) -> NoReturn:
         raise
     except Exception as exc:  # a bug in mpmlc, not in the input
         if report.debug:
+            import traceback
+
             traceback.print_exc()
         else:
             click.echo(f"mpmlc: internal error ({type(exc).__name__}); "

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -19,6 +21,12 @@ def update_golden(request: pytest.FixtureRequest) -> bool:
     """True when the run was asked to refresh golden files (never done by hand)."""
     return bool(request.config.getoption("--update-golden"))
 
+
+# The library cache (mpmlc/library/cache.py) of every test run, CLI children included, is
+# a folder of its own: the suite never reads or writes the user's ~/.cache/mpmlc.
+os.environ["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="mpmlc-test-cache-")
+os.environ.pop("MPMLC_CACHE", None)
+atexit.register(shutil.rmtree, os.environ["XDG_CACHE_HOME"], True)
 
 # Property tests are derandomized, so a CI run is reproducible: a failure is the code's,
 # not the seed's. HYPOTHESIS_PROFILE=explore searches afresh (and longer) on demand.

@@ -20,7 +20,17 @@ __all__ = ["load_library", "read_library_decl"]
 
 
 def load_library(path: Path, sink: Sink) -> Library | None:
-    """Read a library, its skeleton and all footage (see mpmlc/library/load.py)."""
+    """Read a library, its skeleton and all footage (see mpmlc/library/load.py), from
+    the cache on disk when nothing changed (mpmlc/library/cache.py)."""
+    from mpmlc.library.cache import lookup, store
+
+    found = lookup(path)
+    if found.library is not None:
+        return found.library
     from mpmlc.library.load import load_library as _load
 
-    return _load(path, sink)
+    before = len(sink.diagnostics)
+    library = _load(path, sink)
+    if library is not None and len(sink.diagnostics) == before:
+        store(found, library)
+    return library

@@ -31,13 +31,16 @@ def resolve(library: Path, relative: str) -> Path | None:
     return real if real.is_relative_to(folder) else None
 
 
-def library_files(decl: LibraryDecl) -> list[Path]:
+def library_files(decl: LibraryDecl, unique: bool = False) -> list[Path]:
     """Every file loading this library reads besides the library itself: its skeleton,
-    its rest-pose footage and every sample's footage (resolved; refused paths left out).
+    its rest-pose footage and every sample's footage (resolved; refused paths left out;
+    `unique`: each name once, as samples often share a file).
     A cache or a watcher that misses one serves a stale library."""
     names = [decl.skeleton] + [s.footage for m in decl.motions for s in m.samples]
     if decl.rest_pose is not None and decl.rest_pose.footage:
         names.append(decl.rest_pose.footage)
+    if unique:
+        names = list(dict.fromkeys(names))
     return [p for p in (resolve(decl.path, n) for n in names) if p is not None]
 
 

@@ -10,15 +10,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from mpmlc.diagnostics import Sink, Span, codes
-from mpmlc.library.decl import LibraryDecl, MotionDecl, SampleDecl
+from mpmlc.library.decl import LibraryDecl, SampleDecl
 from mpmlc.library.fitting import fit, resolve
 from mpmlc.library.footage import Footage
 from mpmlc.library.reader import read_library_decl
 from mpmlc.library.rules import run_rules
-from mpmlc.library.types import Library, LoadedLibrary, MotionData, Skeleton
+from mpmlc.library.types import Library, LoadedLibrary, Skeleton, motion_data
 from mpmlc.paths import name_too_long
 
 
@@ -143,23 +141,8 @@ def load_library(path: Path, sink: Sink) -> Library | None:
     sink.extend([d for d in local.diagnostics if d.severity.value == "error"])
     if loaded is None or local.has_errors or loaded.skeleton is None:
         return None
-    motions = {m.name: motion_data(m, loaded) for m in loaded.decl.motions}
+    motions = {m.name: motion_data(m, loaded.tracks) for m in loaded.decl.motions}
     return Library(loaded.decl, loaded.skeleton, motions)
-
-
-def motion_data(motion: MotionDecl, loaded: LoadedLibrary) -> MotionData:
-    dims = len(motion.adverbs)
-    return MotionData(
-        decl=motion,
-        positions=np.array([s.position for s in motion.samples],
-                           dtype=np.float64).reshape(len(motion.samples), dims),
-        lo=np.array([a.min for a in motion.adverbs], dtype=np.float64),
-        hi=np.array([a.max for a in motion.adverbs], dtype=np.float64),
-        default=np.array([a.default for a in motion.adverbs], dtype=np.float64),
-        boundaries=np.array([s.boundaries for s in motion.samples], dtype=np.float64),
-        vital=np.array([p.vital for p in motion.phases], dtype=bool),
-        hold=np.array([p.hold for p in motion.phases], dtype=bool),
-        tracks=tuple(loaded.tracks[(motion.name, s.name)] for s in motion.samples))
 
 
 def span_of(sample: SampleDecl, boundary: int | None = None) -> Span:

@@ -14,14 +14,17 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
-from mpmlc.library.gltf_footage import GltfFile
 from mpmlc.library.types import Library, Skeleton
 from mpmlc.motion.blend import SampleTrack
-from mpmlc.motion.retarget import DegenerateBody, RetargetPlan, Skel, plan_retarget
+
+if TYPE_CHECKING:  # a run whose models are its libraries' skeletons reads no glTF here
+    from mpmlc.library.gltf_footage import GltfFile
+    from mpmlc.motion.retarget import RetargetPlan, Skel
 
 
 def read_model(path: Path, sink: Sink, span: Span) -> Skeleton | None:
@@ -102,6 +105,8 @@ def _note_textures(gf: GltfFile, sink: Sink, span: Span) -> None:
 
 
 def _skel(skeleton: Skeleton) -> Skel:
+    from mpmlc.motion.retarget import Skel
+
     assert skeleton.humanoid is not None
     return Skel(np.asarray(skeleton.parents), np.asarray(skeleton.rest_translations),
                 np.asarray(skeleton.bind), dict(skeleton.humanoid.bones))
@@ -130,6 +135,8 @@ def _retarget_tracks(plan: RetargetPlan,
 
 def body_library(library: Library, model: Skeleton, sink: Sink, span: Span) -> Library | None:
     """`library` retargeted onto `model` (both humanoid); None with S254 otherwise."""
+    from mpmlc.motion.retarget import DegenerateBody, plan_retarget
+
     source = library.skeleton
     if source.humanoid is None:
         sink.error(codes.MODEL_UNUSABLE, "the motion library's skeleton "

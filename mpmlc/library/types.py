@@ -9,15 +9,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mpmlc.library.decl import LibraryDecl, MotionDecl, SampleDecl
-from mpmlc.library.footage import Footage
 from mpmlc.library.humanoid import HumanoidMap
 from mpmlc.motion.blend import SampleTrack
 from mpmlc.motion.shepard import shepard_weights
-from mpmlc.vrm.avatar import VrmAvatar
+
+if TYPE_CHECKING:  # annotations only: a run from the cache reads no footage, no VRM
+    from mpmlc.library.footage import Footage
+    from mpmlc.vrm.avatar import VrmAvatar
 
 
 @dataclass(frozen=True)
@@ -156,6 +159,23 @@ class Library:
     @property
     def transition_rate(self) -> float:
         return self.decl.transition_rate
+
+
+def motion_data(motion: MotionDecl, tracks: dict[tuple[str, str], SampleTrack]) -> MotionData:
+    """A motion's arrays: its declaration's numbers and its samples' tracks, by (motion,
+    sample) name (a fresh load's, or the cache's)."""
+    dims = len(motion.adverbs)
+    return MotionData(
+        decl=motion,
+        positions=np.array([s.position for s in motion.samples],
+                           dtype=np.float64).reshape(len(motion.samples), dims),
+        lo=np.array([a.min for a in motion.adverbs], dtype=np.float64),
+        hi=np.array([a.max for a in motion.adverbs], dtype=np.float64),
+        default=np.array([a.default for a in motion.adverbs], dtype=np.float64),
+        boundaries=np.array([s.boundaries for s in motion.samples], dtype=np.float64),
+        vital=np.array([p.vital for p in motion.phases], dtype=bool),
+        hold=np.array([p.hold for p in motion.phases], dtype=bool),
+        tracks=tuple(tracks[(motion.name, s.name)] for s in motion.samples))
 
 
 @dataclass

@@ -16,13 +16,16 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document, Entity
 from mpmlc.speech.espeak import DEFAULT_LIBRARY, MAX_RATE, MIN_RATE
 from mpmlc.speech.estimate import SpeechTiming, word_timings
 from mpmlc.speech.voices import Voice, VoiceBook, model_sex, published
-from mpmlc.speech.worker import Synthesis, SynthesisFailed, Synthesizer
+
+if TYPE_CHECKING:  # the worker (a subprocess) only when somebody speaks through eSpeak
+    from mpmlc.speech.worker import Synthesis, Synthesizer
 
 _TOKEN = re.compile(r"\S+")
 INSTALL_HINT = ("install eSpeak NG's library (Debian/Ubuntu: apt-get install libespeak-ng1, "
@@ -85,6 +88,8 @@ def _fit(synthesis: Synthesis, seconds: float) -> Synthesis:
     """The audio cut (its last 10 ms faded) or padded with silence to `seconds`."""
     import numpy as np
 
+    from mpmlc.speech.worker import Synthesis
+
     count = round(seconds * synthesis.rate)
     samples = synthesis.samples[:count].astype(np.float64)
     if len(synthesis.samples) > count:
@@ -117,7 +122,11 @@ class Speech:
         """Load the library and pick the speaking agents' voices. `library` None: estimate
         on purpose (no warning); a library that cannot be loaded: estimate, T311."""
         speakers = _speakers(document)
-        engine = Synthesizer.start(library) if library and speakers else None
+        engine = None
+        if library and speakers:
+            from mpmlc.speech.worker import Synthesizer
+
+            engine = Synthesizer.start(library)
         if speakers and library and engine is None:
             sink.warning(codes.NO_SYNTHESISER, f"eSpeak NG ({library or 'none'}) cannot be "
                          "loaded: speech timing is estimated and the bake has no audio",
@@ -157,6 +166,8 @@ class Speech:
             self.engine.close()
 
     def _synth(self, voice: Voice, rate: int, text: str) -> Synthesis | None:
+        from mpmlc.speech.worker import SynthesisFailed
+
         assert self.engine is not None
         key = (voice.name, rate, voice.pitch, text)
         if key not in self._cache:

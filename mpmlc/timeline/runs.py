@@ -11,13 +11,15 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from mpmlc.front.model import Action, Task
 from mpmlc.front.nodes import ActionNode
 from mpmlc.speech.estimate import SpeechTiming
-from mpmlc.speech.worker import Synthesis
 from mpmlc.timeline.body import GestureRequest
+
+if TYPE_CHECKING:  # speech is imported only when something speaks
+    from mpmlc.speech.worker import Synthesis
 
 ActionStatus = Literal["pending", "scheduled", "running", "ended"]
 TaskState = Literal["waiting", "running", "suspended", "done"]

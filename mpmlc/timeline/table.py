@@ -30,7 +30,7 @@ def timeline_rows(trace: Iterable[dict[str, Any]]) -> list[tuple[str, ...]]:
 
 
 def _one_line(text: str) -> str:
-    return " ".join(text.split("\n")).replace("\t", " ").replace("\r", " ")
+    return text.replace("\n", " ").replace("\t", " ").replace("\r", " ")
 
 
 def plain(rows: list[tuple[str, ...]], title: str) -> str:
@@ -42,12 +42,14 @@ def plain(rows: list[tuple[str, ...]], title: str) -> str:
     0.500  yuki    t             start  priority=0
     <BLANKLINE>
     """
-    cells = [COLUMNS, *[tuple(_one_line(c) for c in r) for r in rows]]
+    # _one_line maps one character to one, so it can run on each whole line (5,000 calls
+    # for a 10-minute presentation instead of 30,000): the widths and the rstrip agree
+    cells = [COLUMNS, *rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(COLUMNS) - 1)]
     lines = [title]
     for r in cells:
         head = [r[0].rjust(widths[0])] + [c.ljust(w) for c, w in zip(r[1:-1], widths[1:])]
-        lines.append("  ".join([*head, r[-1]]).rstrip())
+        lines.append(_one_line("  ".join([*head, r[-1]])).rstrip())
     return "\n".join(lines) + "\n"
 
 

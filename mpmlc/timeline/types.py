@@ -14,13 +14,15 @@ import bisect
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from mpmlc.front.model import Entity
 from mpmlc.library.types import Library
-from mpmlc.speech.worker import Synthesis
+
+if TYPE_CHECKING:  # speech is imported only when something speaks
+    from mpmlc.speech.worker import Synthesis
 
 
 class Segment(Protocol):
