@@ -297,7 +297,9 @@ sarif), prints and exits. Options are frozen dataclasses, one per stage, in the 
 own `options.py`; never dictionaries or globals. The document's password-like values
 travel as `Document.secrets` and `Timeline.secrets` and are masked in every output (the
 sink's redaction set masks diagnostics). Heavy imports (numpy, pygltflib) happen inside
-the functions that need them, so `mpmlc validate` starts fast.
+the functions that need them, so `mpmlc validate` starts fast. A library that loaded with
+no diagnostic is kept on disk (`library/cache.py`: JSON and raw arrays under a key of
+the content of every file it reads), so a later run reads one file instead of its footage.
 
 Inside the timeline stage, `scheduler.py` runs the event loop and the tasks, and its rooms
 are: `runs.py` (task and action runs, `Literal` statuses changed by explicit calls),
