@@ -1,5 +1,5 @@
 """`python -m mpmlc` runs the command line."""
 
-from mpmlc.cli import main
+from mpmlc.entry import run
 
-main()
+run()

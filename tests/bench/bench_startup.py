@@ -1,4 +1,4 @@
-"""The fixed cost of a run (issue 20, fourth part). Run: .venv/bin/python tests/bench/bench_startup.py
+"""The fixed cost of a run (issue 20, fourth part): .venv/bin/python tests/bench/bench_startup.py
 
 Prints ``name value unit`` lines, medians of ``--repeat`` runs (default 7):
 
