@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -237,8 +238,7 @@ def test_simulate_from_the_cache_reads_no_gltf_and_starts_no_speech(cache_home: 
             "'mpmlc.library.load','mpmlc.motion.retarget','mpmlc.speech.worker',"
             "'mpmlc.vrm.avatar','traceback','secrets','subprocess')\n"
             "print([m for m in heavy if m in sys.modules], file=sys.stderr)\n")
-    env = {"XDG_CACHE_HOME": str(cache_home.parent), "MPMLC_ESPEAK": "none",
-           "PATH": "/usr/bin:/bin"}
+    env = {**os.environ, "XDG_CACHE_HOME": str(cache_home.parent), "MPMLC_ESPEAK": "none"}
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                            env=env, check=True)
     assert "mpmlc.library.gltf_footage" in first.stderr  # a miss reads the footage
