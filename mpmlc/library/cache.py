@@ -2,7 +2,8 @@
 footage again when nothing changed (docs/performance.md, "The fixed cost, round three").
 
 Where: ``$XDG_CACHE_HOME/mpmlc`` (default ``~/.cache/mpmlc``), one entry per library
-file (its resolved path) and mpmlc version; ``MPMLC_CACHE=off`` turns the cache off.
+file (its resolved path), mpmlc version and installation; ``MPMLC_CACHE=off`` (or 0, no,
+false) turns the cache off.
 An entry holds the skeleton and every sample's track (cache_codec.py: JSON and raw
 arrays, never pickle) under a key that is the SHA-256 of mpmlc's version, its own
 modules' sizes and times, the library's path and the content of the library file and
