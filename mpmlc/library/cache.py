@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -31,6 +32,7 @@ if TYPE_CHECKING:
     from mpmlc.library.types import Library
 
 _OFF = ("off", "0", "no", "false")
+_LIMIT = 512 * 1024 * 1024  # the footage readers' own limit (gltf_footage.MAX_BYTES)
 _PACKAGE = Path(__file__).resolve().parents[1]
 
 
@@ -83,7 +85,9 @@ def _key(path: Path, decl: LibraryDecl) -> tuple[str, tuple[Path, ...]] | None:
     digest = hashlib.sha256(_code_stamp())
     try:
         for file in files:
-            data = file.read_bytes()
+            data = _regular_bytes(file)
+            if data is None:  # a pipe would block, a device never end: the loader says so
+                return None
             digest.update(f"\n{file}\n{len(data)}\n".encode("utf-8", "surrogateescape"))
             digest.update(data)
     except (OSError, ValueError):
@@ -120,8 +124,10 @@ def _read(entry: Path, key: str, decl: LibraryDecl) -> Library | None:
     from mpmlc.library.types import Library, Skeleton, motion_data
 
     try:
-        data = entry.read_bytes()
+        data = _regular_bytes(entry)
     except (OSError, ValueError):
+        return None
+    if data is None:
         return None
     try:
         skeleton, tracks = read_entry(data, key)
@@ -159,7 +165,9 @@ def _self_contained(file: Path) -> bool:
     if file.suffix.lower() not in (".gltf", ".glb", ".vrm"):
         return True
     try:
-        data = file.read_bytes()
+        data = _regular_bytes(file)
+        if data is None:
+            return False
         if data[:4] == b"glTF":
             size = int.from_bytes(data[12:16], "little")
             data = data[20:20 + size]
@@ -169,3 +177,11 @@ def _self_contained(file: Path) -> bool:
                    or str(b["uri"]).startswith("data:") for b in buffers)
     except (OSError, ValueError, AttributeError, TypeError):
         return False
+
+
+def _regular_bytes(path: Path) -> bytes | None:
+    """The bytes of a regular file within the readers' size limit, else None."""
+    info = path.stat()
+    if not stat.S_ISREG(info.st_mode) or info.st_size > _LIMIT:
+        return None
+    return path.read_bytes()

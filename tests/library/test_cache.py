@@ -246,3 +246,27 @@ def test_simulate_from_the_cache_reads_no_gltf_and_starts_no_speech(cache_home: 
                             env=env, check=True)
     assert second.stderr.strip().splitlines()[-1] == "[]"
     assert second.stdout == first.stdout
+
+
+def test_a_pipe_for_footage_or_entry_never_blocks(tmp_path: Path, cache_home: Path) -> None:
+    """The key reads every file a library names: a FIFO in place of the footage (or of
+    the cache entry) must not block it; the loader then says what it always says."""
+    library = copy_data_library(tmp_path)
+    load(library)
+    [entry] = entries(cache_home)
+    entry.unlink()
+    os.mkfifo(entry)
+    code = ("import sys\nfrom pathlib import Path\nfrom mpmlc.diagnostics import Sink\n"
+            "from mpmlc.library import load_library\n"
+            f"sink = Sink()\nlib = load_library(Path({str(library)!r}), sink)\n"
+            "print(lib is not None, sink.codes())\n")
+    env = {**os.environ, "XDG_CACHE_HOME": str(cache_home.parent)}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, timeout=60, check=True)
+    assert done.stdout.split() == ["True", "[]"]
+    footage = library.parent / "footage" / "nod.bvh"
+    footage.unlink()
+    os.mkfifo(footage)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, timeout=60, check=True)
+    assert done.stdout.strip() == "False ['LP002']"
