@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -94,5 +95,7 @@ def test_simulate_does_not_import_pygltflib() -> None:
             "except SystemExit as exit:\n    assert exit.code == 0, exit.code\n"
             "assert 'pygltflib' not in sys.modules\n"
             "assert 'mpmlc.library.types' in sys.modules\n")
+    # the library read from its files (no cache), in the suite's environment otherwise
+    env = {**os.environ, "MPMLC_ESPEAK": "none", "PATH": "", "MPMLC_CACHE": "off"}
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True,
-                   capture_output=True, env={"MPMLC_ESPEAK": "none", "PATH": ""})
+                   capture_output=True, env=env)
