@@ -17,6 +17,7 @@ from mpmlc.library.decl import LibraryDecl, MotionDecl, SampleDecl
 from mpmlc.library.humanoid import HumanoidMap
 from mpmlc.motion.blend import SampleTrack
 from mpmlc.motion.shepard import shepard_weights
+from mpmlc.motion.timewarp import blended_boundaries
 
 if TYPE_CHECKING:  # annotations only: a run from the cache reads no footage, no VRM
     from mpmlc.library.footage import Footage
@@ -145,9 +146,10 @@ class MotionData:
 
     def blended_boundaries(self, values: np.ndarray) -> np.ndarray:
         """The phase boundaries (Q, n+1) the samples blend to at `values (Q, D)`: the
-        Shepard weights, then the weighted sum of the samples' boundaries."""
-        result: np.ndarray = self.weights(values) @ self.boundaries
-        return result
+        Shepard weights, then the weighted sum of the samples' boundaries (summed row by
+        row: a matrix product sums one row in another order than many, and the timeline
+        asks at one time and over grid steps alike)."""
+        return blended_boundaries(self.weights(values), self.boundaries)
 
 
 @dataclass(frozen=True)

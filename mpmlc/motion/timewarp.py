@@ -21,10 +21,16 @@ _PHASE_EPS = 1e-12
 def blended_boundaries(weights: ArrayLike, boundaries: ArrayLike) -> Array:
     """Blended phase profile ``s_mb, e_mb`` (eq. 3): ``(Q, K), (K, P) -> (Q, P)``.
 
+    Each row is summed on its own, in sample order (`einsum`, not BLAS, whose order for
+    one row differs from its order for many), so a query has the same bits whatever else
+    is in the call.
+
     >>> blended_boundaries([[0.5, 0.5]], [[0.0, 1.0, 2.0], [0.0, 2.0, 3.0]]).tolist()
     [[0.0, 1.5, 2.5]]
     """
-    return np.asarray(weights, dtype=np.float64) @ np.asarray(boundaries, dtype=np.float64)
+    result: Array = np.einsum("qk,kp->qp", np.asarray(weights, dtype=np.float64),
+                              np.asarray(boundaries, dtype=np.float64))
+    return result
 
 
 def phase_of(tn: ArrayLike, n: int) -> NDArray[np.intp]:

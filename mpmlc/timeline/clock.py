@@ -30,7 +30,7 @@ from typing import Protocol
 import numpy as np
 
 GRID_STEP = 1.0 / 240.0
-_CHUNK = 256  # at most this many grid steps' profiles are computed at once
+_CHUNK = 1024  # at most this many grid steps' profiles are computed at once
 
 
 

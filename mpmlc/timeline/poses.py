@@ -25,7 +25,7 @@ import numpy as np
 
 from mpmlc.library.types import MotionData
 from mpmlc.motion.blend import evaluate_blend
-from mpmlc.motion.timewarp import normalised_from_blended
+from mpmlc.motion.timewarp import blended_boundaries, normalised_from_blended
 from mpmlc.motion.transition import Junction, junction_from_poses
 from mpmlc.timeline.state import AdverbSpec
 from mpmlc.timeline.types import StateCurve
@@ -72,7 +72,7 @@ class PoseCache:
         if hit is not None and hit[0] is m:
             return hit[1]
         w = self.weights(m, values)
-        prof = (w @ m.boundaries)[0]
+        prof = blended_boundaries(w, m.boundaries)[0]
         tb = prof[1] + np.array([0.0, H, 2 * H])
         tn = normalised_from_blended(tb, np.broadcast_to(prof, (3, prof.shape[0])))
         rot, root = evaluate_blend(m.tracks, m.boundaries, np.repeat(w, 3, axis=0), tn)
@@ -108,7 +108,8 @@ class PoseCache:
         hit = self._lengths.get(key)
         if hit is not None and hit[0] is m:
             return hit[1]
-        lengths: list[float] = np.diff((self.weights(m, values) @ m.boundaries)[0]).tolist()
+        lengths: list[float] = np.diff(blended_boundaries(self.weights(m, values),
+                                                          m.boundaries)[0]).tolist()
         self._lengths[key] = (m, lengths)
         return lengths
 

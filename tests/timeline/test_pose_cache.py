@@ -71,9 +71,7 @@ def test_held_profile_is_the_profile_while_the_states_hold() -> None:
         grid = start + np.arange(0, 256, dtype=np.float64) * GRID_STEP
         grid = grid[grid < until]
         fresh = np.diff(beat.blended_boundaries(spec.values(grid, curves)), axis=1)
-        # (to rounding: BLAS sums a one-row product in another order than a many-row one)
-        assert np.allclose(fresh, np.broadcast_to(lengths, fresh.shape), rtol=0,
-                           atol=1e-14), start
+        assert fresh.tobytes() == np.broadcast_to(lengths, fresh.shape).tobytes(), start
     assert profile.held(0.0)[0] is profile.held(1.0)[0]  # one computation per row
     assert profile.held(2.5) == (None, 3.0) and profile.held(5.0) == (None, 6.0)
     assert profile.held(4.5) == (None, 6.0)  # a ramp that starts now is under way
