@@ -33,6 +33,7 @@ from mpmlc.timeline.types import EntityTrack
 # depends on the frame rate the user asked for.
 _RATE_GRID_HZ = 240.0
 MAX_RATE = 1e6  # a bound layer's rate: its footage played a million times too fast at most
+_BLOCK_QUATERNIONS = 16384  # a layer is applied to this many (frame, joint) pairs at a time
 
 
 def secondary_motions(track: EntityTrack) -> list[MotionData]:
@@ -107,8 +108,14 @@ def apply_secondary_layers(track: EntityTrack, times: np.ndarray, rotations: np.
         start = float(motion.boundaries[0, 0])
         end = float(motion.boundaries[0, -1])
         local = loop_times(start + layer_phase(track, motion, times, duration), start, end)
-        layer = sample_rotations(footage.times, footage.rotations[:, joints], local)
         amp = np.broadcast_to(np.asarray(amplitude, dtype=np.float64), times.shape)
         out = out.copy() if out is rotations and not in_place else out
-        out[:, joints] = apply_layer(out[:, joints], layer, rest[joints], amp)
+        keys, still = footage.rotations[:, joints], rest[joints]
+        # in blocks of frames that stay in the cache (every step is per frame and joint,
+        # so the bits are those of one call over all frames)
+        step = max(1, _BLOCK_QUATERNIONS // joints.size)
+        for a in range(0, times.shape[0], step):
+            rows = slice(a, a + step)
+            layer = sample_rotations(footage.times, keys, local[rows])
+            out[rows, joints] = apply_layer(out[rows, joints], layer, still, amp[rows])
     return out

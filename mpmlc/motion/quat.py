@@ -10,9 +10,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from mpmlc.motion import quat_blocks
+
 Array = NDArray[np.float64]
 
 _SMALL = 1e-12
+# from this many quaternions on, slerp works in cache-sized blocks (quat_blocks.py)
+_SLERP_BLOCKS_FROM = 4096
 
 
 def _f(x: ArrayLike) -> Array:
@@ -204,6 +208,16 @@ def slerp(a: ArrayLike, b: ArrayLike, t: ArrayLike, shortest: bool = True) -> Ar
     a = _f(a)
     b = _f(b)
     t = _f(t)[..., None]
+    shape = np.broadcast_shapes(a.shape, b.shape, t.shape)
+    n = int(np.prod(shape[:-1], dtype=np.int64))
+    if n < _SLERP_BLOCKS_FROM:
+        return _slerp_small(a, b, t, shortest)
+    return quat_blocks.slerp_blocks(a, b, t, shortest, shape)
+
+
+def _slerp_small(a: Array, b: Array, t: Array, shortest: bool) -> Array:
+    """``slerp`` of a few elements (``t`` with its trailing axis), with few numpy calls;
+    `quat_blocks.slerp_blocks` does the same operations per element for large calls."""
     # The dot product written out: the same additions in the same order as np.sum over
     # the last axis (bit for bit), without a reduction over an axis of 4 (the hot path
     # of every bake). A flip into a's hemisphere is folded into b's weight: multiplying

@@ -50,5 +50,8 @@ def apply_layer(primary: ArrayLike, layer: ArrayLike, rest: ArrayLike,
     delta = quat.multiply(quat.inverse(r)[None], lay)
     scaled = quat.exp_map(quat.log_map(delta) * a)
     out = quat.multiply(p, scaled)
-    same = np.all(lay == r, axis=-1) | np.all(lay == -r, axis=-1)
+    # np.all over the last axis, written out (a reduction over 4 is slow in numpy)
+    eq, opposite = lay == r, lay == -r
+    same = (eq[..., 0] & eq[..., 1] & eq[..., 2] & eq[..., 3]) | \
+        (opposite[..., 0] & opposite[..., 1] & opposite[..., 2] & opposite[..., 3])
     return np.where(same[..., None], p, out)

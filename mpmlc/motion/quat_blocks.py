@@ -1,0 +1,112 @@
+"""Large quaternion calls in cache-sized blocks, with the operations of `quat` per element.
+
+A slerp of a million quaternions through whole-array numpy calls makes a dozen temporaries
+of 8 to 32 MB each, and its operations between ``(n, 1)`` weights and ``(n, 4)``
+quaternions run numpy's inner loop four elements at a time. Here the work goes block by
+block (16,384 quaternions: every temporary stays in the cache) with the components as
+contiguous planes. Every element gets exactly the float operations of `quat`'s
+whole-array form, in the same order (the dot product ``((x x' + y y') + z z') + w w'``,
+the weights, the renormalisation), so the bits are the same
+(`tests/motion/test_quat_blocks.py` holds the two forms to each other).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+_SMALL = 1e-12  # quat._SMALL: a norm at most this is zero
+_NEAR = 1e-6  # sin theta below this: a normalised lerp (quat.slerp)
+BLOCK = 16384  # quaternions per block: a (BLOCK, 4) float64 array is 512 KB
+_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def _dot(a: Array, b: Array, tmp: Array) -> Array:
+    """``quat._dot4`` of ``(n, 4)`` views (any strides) as a contiguous ``(n,)``."""
+    d: Array = np.multiply(a[:, 0], b[:, 0])
+    for k in (1, 2, 3):
+        np.multiply(a[:, k], b[:, k], out=tmp)
+        d += tmp
+    return d
+
+
+def _slerp_block(a: Array, b: Array, t: Array, shortest: bool, out: Array) -> None:
+    """``quat.slerp`` of ``a, b (n, 4)`` at ``t (n,)`` into ``out (n, 4)``."""
+    n = out.shape[0]
+    tmp = np.empty(n)
+    d = _dot(a, b, tmp)
+    negative = None
+    if shortest:
+        negative = d < 0.0
+        if negative.any():
+            np.abs(d, out=d)  # the flip is folded into b's weight (multiplying by -1)
+        else:
+            negative = None
+    np.clip(d, -1.0, 1.0, out=d)
+    sin_theta = np.multiply(d, d)
+    np.subtract(1.0, sin_theta, out=sin_theta)
+    np.sqrt(sin_theta, out=sin_theta)
+    near = sin_theta < _NEAR
+    any_near = bool(near.any())
+    theta = np.arccos(d, out=d)
+    if any_near:
+        sin_theta[near] = 1.0
+    inv = np.divide(1.0, sin_theta, out=sin_theta)
+    wb = np.multiply(t, theta)
+    np.sin(wb, out=wb)
+    wb *= inv
+    wa = np.subtract(1.0, t)
+    wa *= theta
+    np.sin(wa, out=wa)
+    wa *= inv
+    if any_near:  # nearly equal pairs: a lerp, normalised below like the others
+        np.copyto(wa, 1.0 - t, where=near)
+        np.copyto(wb, t, where=near)
+    if negative is not None:
+        np.negative(wb, out=wb, where=negative)
+    planes = np.empty((4, n))
+    for k in range(4):
+        np.multiply(wa, a[:, k], out=planes[k])
+        np.multiply(wb, b[:, k], out=tmp)
+        planes[k] += tmp
+    norm = np.multiply(planes[0], planes[0])
+    for k in (1, 2, 3):
+        np.multiply(planes[k], planes[k], out=tmp)
+        norm += tmp
+    np.sqrt(norm, out=norm)
+    zero = None
+    if any_near:  # a zero lerp (opposite inputs, shortest=False) is the identity
+        zero = near & (norm <= _SMALL)
+        if zero.any():
+            norm[zero] = 1.0
+        else:
+            zero = None
+    for k in range(4):
+        np.divide(planes[k], norm, out=out[:, k])
+    if zero is not None:
+        out[zero] = _IDENTITY
+    start = t == 0.0
+    if start.any():
+        out[start] = a[start]
+    end = t == 1.0
+    if end.any():
+        out[end] = b[end] if negative is None else \
+            np.where(negative[end][:, None], -b[end], b[end])
+
+
+def slerp_blocks(a: Array, b: Array, t: Array, shortest: bool,
+                 shape: tuple[int, ...]) -> Array:
+    """``quat.slerp(a, b, t[..., 0], shortest)`` for ``a, b`` broadcasting to ``shape``
+    ``(..., 4)`` and ``t (..., 1)``, block by block."""
+    out = np.empty(shape, dtype=np.float64)
+    n = out.size // 4
+    flat_a = np.broadcast_to(a, shape).reshape(n, 4)  # a view, or a copy when broadcast
+    flat_b = np.broadcast_to(b, shape).reshape(n, 4)
+    flat_t = np.broadcast_to(t, (*shape[:-1], 1)).reshape(n)
+    flat_out = out.reshape(n, 4)
+    for s in range(0, n, BLOCK):
+        part = slice(s, s + BLOCK)
+        _slerp_block(flat_a[part], flat_b[part], flat_t[part], shortest, flat_out[part])
+    return out

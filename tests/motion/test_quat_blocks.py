@@ -1,0 +1,107 @@
+"""quat_blocks (large calls block by block, components as planes) gives bit for bit what
+the whole-array form gives. `_whole_array_slerp` is quat.slerp as it was before the
+blocks (kept here as the reference); a negative control shows that the comparison sees
+a last-bit change."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mpmlc.motion import quat, quat_blocks
+
+
+def _dot4(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    d = a[..., 0:1] * b[..., 0:1]
+    d += a[..., 1:2] * b[..., 1:2]
+    d += a[..., 2:3] * b[..., 2:3]
+    d += a[..., 3:4] * b[..., 3:4]
+    return d
+
+
+def _whole_array_slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray, shortest: bool,
+                       dot: object = _dot4) -> np.ndarray:
+    """quat.slerp before quat_blocks, verbatim but for the pluggable dot product."""
+    dot4 = dot if callable(dot) else _dot4
+    t = t[..., None]
+    d = dot4(a, b)
+    sign = None
+    if shortest:
+        negative = d < 0.0
+        if negative.any():
+            sign = np.where(negative, -1.0, 1.0)
+            d = np.abs(d)
+    d = np.clip(d, -1.0, 1.0)
+    sin_theta = np.sqrt(1.0 - d * d)
+    near = sin_theta < 1e-6
+    theta = np.arccos(d)
+    if near.any():
+        inv = 1.0 / np.where(near, 1.0, sin_theta)
+        wa = np.where(near, 1.0 - t, np.sin((1.0 - t) * theta) * inv)
+        wb = np.where(near, t, np.sin(t * theta) * inv)
+        out = wa * a + (wb if sign is None else wb * sign) * b
+        norm = np.sqrt(_dot4(out, out))
+        zero = near & (norm <= 1e-12)
+        if zero.any():
+            out = np.where(zero, quat.identity(out.shape[:-1]), out / np.where(zero, 1.0, norm))
+        else:
+            out = out / norm
+    else:
+        inv = 1.0 / sin_theta
+        wb = np.sin(t * theta) * inv
+        out = (np.sin((1.0 - t) * theta) * inv) * a + (wb if sign is None else wb * sign) * b
+        out = out / np.sqrt(_dot4(out, out))
+    if (t == 0.0).any():
+        out = np.where(t == 0.0, a, out)
+    if (t == 1.0).any():
+        out = np.where(t == 1.0, b if sign is None else b * sign, out)
+    return out
+
+
+def _inputs(shape: tuple[int, ...], seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pairs of every kind: far apart, close, nearly equal (the lerp), equal, opposite
+    (a zero lerp when not shortest), flipped signs, and t at 0 and 1."""
+    rng = np.random.default_rng(seed)
+    a = quat.normalize(rng.normal(size=(*shape, 4)))
+    scale = rng.choice([0.0, 1e-9, 1e-7, 1e-3, 0.3, 3.0], size=(*shape, 1))
+    b = quat.normalize(a + scale * rng.normal(size=(*shape, 4)))
+    b = b * np.where(rng.uniform(size=(*shape, 1)) < 0.4, -1.0, 1.0)
+    flat = b.reshape(-1, 4)
+    flat[::29] = -a.reshape(-1, 4)[::29]
+    t = rng.uniform(size=shape)
+    t.reshape(-1)[::13] = 0.0
+    t.reshape(-1)[::17] = 1.0
+    return a, b, t
+
+
+def _same_bits(x: np.ndarray, y: np.ndarray) -> bool:
+    return x.shape == y.shape and np.array_equal(x.view(np.int64), y.view(np.int64))
+
+
+@pytest.mark.parametrize("shape", [(quat_blocks.BLOCK * 2 + 777,), (900, 52), (150, 3, 52)])
+@pytest.mark.parametrize("shortest", [True, False])
+def test_blocked_slerp_is_bit_identical_to_the_whole_array_form(
+        shape: tuple[int, ...], shortest: bool) -> None:
+    a, b, t = _inputs(shape, seed=len(shape))
+    assert a[..., 0].size >= quat._SLERP_BLOCKS_FROM  # the blocked path is the one tested
+    assert _same_bits(quat.slerp(a, b, t, shortest), _whole_array_slerp(a, b, t, shortest))
+
+
+def test_blocked_slerp_broadcasts_like_the_whole_array_form() -> None:
+    """The bake's shapes: a rest pose (J, 4) against (Q, J, 4), one t per row (Q, 1)."""
+    a, b, t = _inputs((400, 52), seed=7)
+    row_t = t[:, :1]
+    for x, y, u in [(a[0], b, t), (a, b[0], t), (a, b, row_t), (a[0], b, row_t)]:
+        assert _same_bits(quat.slerp(x, y, u), _whole_array_slerp(x, y, u, True))
+
+
+def test_the_comparison_sees_a_last_bit_change() -> None:
+    """Negative control: the dot product summed in another order (pairwise) moves some
+    results by an ulp, and the comparison above would fail on it."""
+    a, b, t = _inputs((900, 52), seed=3)
+
+    def pairwise(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        p = x * y
+        return (p[..., 0:1] + p[..., 2:3]) + (p[..., 1:2] + p[..., 3:4])
+
+    assert not _same_bits(quat.slerp(a, b, t), _whole_array_slerp(a, b, t, True, pairwise))
