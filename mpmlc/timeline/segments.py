@@ -144,21 +144,24 @@ def evaluate_segments(segments: Sequence[Segment], times: np.ndarray,
     batches: dict[tuple[int, bytes], tuple[Any, list[_Part]]] = {}
     transitions: list[tuple[int, int, TransitionTiming, np.ndarray]] = []
     filled: list[tuple[np.ndarray | slice, np.ndarray, np.ndarray]] = []
+    gestures: dict[int, list[tuple[GestureSegment, int, int, np.ndarray]]] = {}
     for segment, a, b in zip(segments, lo, hi):
         if b <= a:
             continue
         local = (np.clip(times[a:b], segment.start, max(segment.end, segment.start))
                  if clamp else times[a:b])
-        if isinstance(segment, GestureSegment):
-            w, tn = segment.blend_inputs(local)
-            key = (id(segment.motion), np.any(w > 0.0, axis=0).tobytes())
-            batches.setdefault(key, (segment.motion, []))[1].append((a, b, w, tn))
+        if isinstance(segment, GestureSegment):  # weighed per motion, below
+            gestures.setdefault(id(segment.motion), []).append((segment, a, b, local))
         elif isinstance(segment, TransitionSegment):  # all of them in one call, below
             transitions.append((a, b, segment.timing, local - segment.start))
         elif isinstance(segment, RestSegment):
             filled.append((slice(a, b), segment.rotations, segment.root))
         else:  # another Segment (a test's): its own evaluate
             filled.append((slice(a, b), *segment.evaluate(local)))
+    for parts in gestures.values():
+        for (segment, a, b, _), w, tn in zip(parts, *_blend_inputs(parts)):
+            key = (id(segment.motion), np.any(w > 0.0, axis=0).tobytes())
+            batches.setdefault(key, (segment.motion, []))[1].append((a, b, w, tn))
     if transitions:
         rows = np.concatenate([np.arange(a, b) for a, b, _, _ in transitions])
         owner = np.concatenate([np.full(b - a, i) for i, (a, b, _, _) in enumerate(transitions)])
@@ -181,3 +184,19 @@ def evaluate_segments(segments: Sequence[Segment], times: np.ndarray,
         rotations[rows_or_slice] = rot
         translations[rows_or_slice] = root
     return rotations, translations
+
+
+def _blend_inputs(parts: Sequence[tuple[GestureSegment, int, int, np.ndarray]]
+                  ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Each segment's ``blend_inputs`` at its times, for segments of one motion: the
+    Shepard weights of all their adverb values in one call (the weights are per row, so
+    each segment gets the bits of its own call; a bake has hundreds of segments)."""
+    if len(parts) == 1:
+        segment, _, _, local = parts[0]
+        w, tn = segment.blend_inputs(local)
+        return [w], [tn]
+    values = [segment.adverb_values(local) for segment, _, _, local in parts]
+    weights = parts[0][0].motion.weights(np.concatenate(values))
+    cuts = np.cumsum([v.shape[0] for v in values])[:-1]
+    return (np.split(weights, cuts),
+            [segment.tn(local) for segment, _, _, local in parts])
