@@ -87,7 +87,9 @@ def evaluate_track(track: EntityTrack, times: np.ndarray, duration: float,
     rotations, root = evaluate_primary(track, times)
     if secondary:
         rotations = apply_secondary_layers(track, times, rotations, duration, in_place=True)
-    rotations = quat.make_continuous(quat.normalize(rotations), axis=0)
+    # the arrays are this call's own: normalised and made continuous in place
+    rotations = quat.make_continuous(quat.normalize(rotations, in_place=True), axis=0,
+                                     in_place=True)
     return rotations, root
 
 

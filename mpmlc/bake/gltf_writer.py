@@ -233,7 +233,7 @@ def build_channels(baked: BakedTrack, joints: list[Node], times: _Times,
     if tolerance <= 0:
         # every key kept: the moving joints normalised in one call (normalize works per
         # quaternion, so the bits are those of one call per joint), as float32 (F, M, 4)
-        every = quat.normalize(rotations[:, moving_joints]).astype(np.float32)
+        every = quat.normalize(rotations[:, moving_joints], in_place=True).astype(np.float32)
         every_times = times.get(all_keys)
     for c, j in enumerate(moving_joints):
         if tolerance > 0:

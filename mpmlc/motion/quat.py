@@ -91,13 +91,18 @@ def inverse(q: ArrayLike) -> Array:
     return result
 
 
-def normalize(q: ArrayLike) -> Array:
+def normalize(q: ArrayLike, in_place: bool = False) -> Array:
     """Scale quaternions to unit norm, ``(..., 4)``; a zero quaternion becomes identity.
+    ``in_place``: the caller gives ``q`` (a float64 array) up, and it is overwritten.
 
     >>> normalize([0.0, 0.0, 3.0, 4.0]).tolist()
     [0.0, 0.0, 0.6, 0.8]
     """
     q = _f(q)
+    if q.size >= 4 * _SLERP_BLOCKS_FROM and q.ndim >= 2:
+        return quat_blocks.normalize_blocks(
+            q, q if in_place and q.flags.c_contiguous and q.flags.writeable
+            else np.empty(q.shape))
     norm = np.sqrt(_dot4(q, q))
     bad = norm <= _SMALL
     if not bad.any():
@@ -126,27 +131,32 @@ def align_hemisphere(q: ArrayLike, ref: ArrayLike) -> Array:
     return np.where((d < 0.0)[..., None], -q, q)
 
 
-def make_continuous(q: ArrayLike, axis: int = 0) -> Array:
+def make_continuous(q: ArrayLike, axis: int = 0, in_place: bool = False) -> Array:
     """Flip signs along ``axis`` so that neighbours have ``dot >= 0`` (glTF output).
 
     The first element along ``axis`` keeps its sign. Shape ``(..., 4)`` unchanged.
+    ``in_place``: the caller gives ``q`` (a float64 array) up, and it is overwritten.
 
     >>> q = np.array([[0, 0, 0, 1.0], [0, 0, 0.1, -0.99], [0, 0, -0.2, 0.98]])
     >>> make_continuous(q)[:, 3].tolist()
     [1.0, 0.99, 0.98]
     """
     q = _f(q)
+    in_place = in_place and q.flags.writeable
     ax = axis % (q.ndim - 1) if q.ndim > 1 else 0
     moved = np.moveaxis(q, ax, 0)
     if moved.shape[0] < 2:
-        return q.copy()
-    d = _dot4(moved[1:], moved[:-1])[..., 0]
+        return q if in_place else q.copy()
+    if moved[1:].size >= 4 * _SLERP_BLOCKS_FROM:
+        d = quat_blocks.dot_blocks(moved[1:], moved[:-1])
+    else:
+        d = _dot4(moved[1:], moved[:-1])[..., 0]
     # an element is flipped when an odd number of flips precede it: the parity by an xor
     # scan (cheaper than counting); negating is exactly multiplying by -1, bit for bit
     flipped = np.empty(moved.shape[:-1], dtype=bool)
     flipped[0] = False
     np.logical_xor.accumulate(d < 0.0, axis=0, out=flipped[1:])
-    out = moved.copy()
+    out = moved if in_place else moved.copy()
     np.negative(out, out=out, where=flipped[..., None])
     return np.moveaxis(out, 0, ax)
 

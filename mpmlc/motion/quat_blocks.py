@@ -110,3 +110,43 @@ def slerp_blocks(a: Array, b: Array, t: Array, shortest: bool,
         part = slice(s, s + BLOCK)
         _slerp_block(flat_a[part], flat_b[part], flat_t[part], shortest, flat_out[part])
     return out
+
+
+def _rows(q: Array) -> Array:
+    """``q (..., 4)`` as ``(n, 4)`` rows (a view of a contiguous array)."""
+    return q.reshape(-1, 4)
+
+
+def dot_blocks(a: Array, b: Array) -> Array:
+    """``quat._dot4(a, b)[..., 0]`` of two ``(..., 4)`` arrays of one shape, block by
+    block: ``(...)``."""
+    flat_a, flat_b = _rows(a), _rows(b)
+    n = flat_a.shape[0]
+    out = np.empty(n)
+    tmp = np.empty(min(n, BLOCK))
+    for s in range(0, n, BLOCK):
+        part = slice(s, s + BLOCK)
+        out[part] = _dot(flat_a[part], flat_b[part], tmp[:flat_a[part].shape[0]])
+    return out.reshape(a.shape[:-1])
+
+
+def normalize_blocks(q: Array, out: Array) -> Array:
+    """``quat.normalize(q)`` into ``out`` (``q`` itself allowed), block by block: each
+    quaternion divided by the square root of its ``_dot4``; a norm at most 1e-12 gives
+    the identity."""
+    flat_q, flat_out = _rows(q), _rows(out)
+    n = flat_q.shape[0]
+    tmp = np.empty(min(n, BLOCK))
+    for s in range(0, n, BLOCK):
+        part = slice(s, s + BLOCK)
+        block, target = flat_q[part], flat_out[part]
+        norm = _dot(block, block, tmp[:block.shape[0]])
+        np.sqrt(norm, out=norm)
+        bad = norm <= _SMALL
+        if bad.any():
+            norm[bad] = 1.0
+        for k in range(4):
+            np.divide(block[:, k], norm, out=target[:, k])
+        if bad.any():
+            target[bad] = _IDENTITY
+    return out

@@ -105,3 +105,69 @@ def test_the_comparison_sees_a_last_bit_change() -> None:
         return (p[..., 0:1] + p[..., 2:3]) + (p[..., 1:2] + p[..., 3:4])
 
     assert not _same_bits(quat.slerp(a, b, t), _whole_array_slerp(a, b, t, True, pairwise))
+
+
+def _whole_array_normalize(q: np.ndarray) -> np.ndarray:
+    """quat.normalize before quat_blocks."""
+    norm = np.sqrt(_dot4(q, q))
+    bad = norm <= 1e-12
+    if not bad.any():
+        return q / norm
+    return np.where(bad, quat.identity(q.shape[:-1]), q / np.where(bad, 1.0, norm))
+
+
+def _whole_array_continuous(q: np.ndarray) -> np.ndarray:
+    """quat.make_continuous along axis 0 before quat_blocks."""
+    d = _dot4(q[1:], q[:-1])[..., 0]
+    flipped = np.empty(q.shape[:-1], dtype=bool)
+    flipped[0] = False
+    np.logical_xor.accumulate(d < 0.0, axis=0, out=flipped[1:])
+    out = q.copy()
+    np.negative(out, out=out, where=flipped[..., None])
+    return out
+
+
+def _unnormalised(shape: tuple[int, ...], seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    q = rng.normal(size=(*shape, 4)) * rng.choice([1e-14, 1.0, 1.0 + 1e-12, 3.0],
+                                                  size=(*shape, 1))
+    q.reshape(-1, 4)[::31] = 0.0  # zero: the identity
+    return q
+
+
+@pytest.mark.parametrize("in_place", [False, True])
+def test_blocked_normalize_is_bit_identical_to_the_whole_array_form(in_place: bool) -> None:
+    q = _unnormalised((quat_blocks.BLOCK // 52 * 3 + 5, 52), seed=1)
+    expected = _whole_array_normalize(q)
+    given = q.copy()
+    got = quat.normalize(given, in_place=in_place)
+    assert _same_bits(got, expected)
+    assert (got is given) == in_place
+    strided = np.repeat(q, 2, axis=1)[:, ::2]  # not contiguous: never written in place
+    assert _same_bits(quat.normalize(strided, in_place=True), expected)
+    assert _same_bits(strided, q)
+
+
+@pytest.mark.parametrize("in_place", [False, True])
+def test_blocked_make_continuous_is_bit_identical_to_the_whole_array_form(
+        in_place: bool) -> None:
+    q = quat.normalize(_unnormalised((900, 52), seed=2))
+    q *= np.where(np.random.default_rng(4).uniform(size=(900, 52, 1)) < 0.3, -1.0, 1.0)
+    expected = _whole_array_continuous(q)
+    given = q.copy()
+    got = quat.make_continuous(given, axis=0, in_place=in_place)
+    assert _same_bits(got, expected)
+    assert np.shares_memory(got, given) == in_place
+    read_only = q.copy()
+    read_only.setflags(write=False)
+    assert _same_bits(quat.make_continuous(read_only, in_place=True), expected)
+
+
+def test_the_normalize_comparison_sees_a_last_bit_change() -> None:
+    """Negative control: multiplying by the reciprocal instead of dividing by the norm
+    moves some results by an ulp."""
+    q = _unnormalised((900, 52), seed=5)
+    norm = np.sqrt(_dot4(q, q))
+    by_reciprocal = q * (1.0 / np.where(norm <= 1e-12, 1.0, norm))
+    by_reciprocal = np.where(norm <= 1e-12, quat.identity(q.shape[:-1]), by_reciprocal)
+    assert not _same_bits(quat.normalize(q), by_reciprocal)
