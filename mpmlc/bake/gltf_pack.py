@@ -312,10 +312,12 @@ def glb_container(text: bytes, blob: bytes) -> bytes:
     """A binary glTF of compact JSON `text` and `blob`: header, JSON chunk (space
     padded), BIN chunk (zero padded; none for an empty blob)."""
     text += b" " * (-len(text) % 4)
-    chunks = struct.pack("<I4s", len(text), b"JSON") + text
-    if blob:
-        chunks += struct.pack("<I4s", len(blob), b"BIN\x00") + blob + b"\x00" * (-len(blob) % 4)
-    return struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks
+    parts = [struct.pack("<I4s", len(text), b"JSON"), text]
+    if blob:  # joined once: the blob (tens of MB for a long bake) is copied once
+        parts += [struct.pack("<I4s", len(blob), b"BIN\x00"), blob,
+                  b"\x00" * (-len(blob) % 4)]
+    size = 12 + sum(len(p) for p in parts)
+    return b"".join([struct.pack("<4sII", b"glTF", 2, size), *parts])
 
 
 def data_uri(blob: bytes) -> str:

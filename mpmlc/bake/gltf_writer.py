@@ -215,7 +215,14 @@ def build_channels(baked: BakedTrack, joints: list[Node], times: _Times,
     # a joint that is its rest rotation bit for bit in every frame has angle 0 (q^-1 q
     # has an exactly zero vector part): only the others need the angle
     moving = np.zeros(rest.shape[0], dtype=bool)  # (J,)
-    candidates = np.flatnonzero(~np.all(rotations == rest[None], axis=(0, 2)))
+    # every 16th frame first: a joint off its rest there is a candidate; only the others
+    # are compared on every frame (the same test, frame by frame)
+    off_rest = ~np.all(rotations[::_COARSE_STEP] == rest[None], axis=(0, 2))
+    open_joints = np.flatnonzero(~off_rest)
+    if open_joints.size:
+        off_rest[open_joints] = ~np.all(np.take(rotations, open_joints, axis=1)
+                                        == rest[open_joints][None], axis=(0, 2))
+    candidates = np.flatnonzero(off_rest)
     if candidates.size:
         # the angle is computed per quaternion, so an angle above _STILL on every 16th
         # frame settles a joint as moving; only the joints it leaves open need all frames
@@ -232,8 +239,12 @@ def build_channels(baked: BakedTrack, joints: list[Node], times: _Times,
     moving_joints = np.flatnonzero(moving)
     if tolerance <= 0:
         # every key kept: the moving joints normalised in one call (normalize works per
-        # quaternion, so the bits are those of one call per joint), as float32 (F, M, 4)
-        every = quat.normalize(rotations[:, moving_joints], in_place=True).astype(np.float32)
+        # quaternion, so the bits are those of one call per joint), then cast to float32
+        # joint by joint (M, F, 4), so that each channel's data is a contiguous row
+        normalised = quat.normalize(np.take(rotations, moving_joints, axis=1), in_place=True)
+        every = np.empty((moving_joints.size, *normalised.shape[::2]), dtype=np.float32)
+        np.copyto(every, normalised.transpose(1, 0, 2))
+        del normalised
         every_times = times.get(all_keys)
     for c, j in enumerate(moving_joints):
         if tolerance > 0:
@@ -241,7 +252,7 @@ def build_channels(baked: BakedTrack, joints: list[Node], times: _Times,
             keep = reduce_rotation_keys(baked.times, curve, tolerance)
             data, key_times = quat.normalize(curve[keep]).astype(np.float32), times.get(keep)
         else:
-            data, key_times = np.ascontiguousarray(every[:, c]), every_times
+            data, key_times = every[c], every_times
         channels.append(Channel(joints[j], "rotation", key_times, Accessor(data, "VEC4")))
     root = skeleton.root
     still = skeleton.rest_translations[root] if rest_root is None else rest_root
