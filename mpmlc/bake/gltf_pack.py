@@ -16,6 +16,7 @@ import copy
 import dataclasses
 import json
 import struct
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -286,18 +287,88 @@ def _asdict(obj: Any) -> Any:
         return [_asdict(v) for v in obj]
     if t is pygltflib.Attributes:
         return copy.deepcopy(obj.__dict__)
-    names = _FIELDS.get(t)
-    if names is None and dataclasses.is_dataclass(t):
-        names = _FIELDS[t] = tuple(f.name for f in dataclasses.fields(t))
+    names = _fields(t)
     if names is not None:
         return {name: _asdict(getattr(obj, name)) for name in names}
     return pygltflib._asdict_inner(obj, dict)
 
 
+def _fields(t: type) -> tuple[str, ...] | None:
+    """A dataclass's field names, once per class (None for anything else, and for
+    Attributes, which `_asdict` copies by its ``__dict__``)."""
+    names = _FIELDS.get(t)
+    if names is None and dataclasses.is_dataclass(t) and t is not pygltflib.Attributes:
+        names = _FIELDS[t] = tuple(f.name for f in dataclasses.fields(t))
+    return names
+
+
+def _empty(value: Any) -> bool:
+    """The values pygltflib's ``delete_empty_keys`` drops from a dict."""
+    return value is None or (hasattr(value, "__iter__") and len(value) == 0)
+
+
+def _prune_converted(value: Any, key: Any) -> Any:
+    """What ``delete_empty_keys`` does below a kept value of a pruned dict at ``key``."""
+    if isinstance(value, dict) and key != "extensions":
+        pygltflib.delete_empty_keys(value)
+    elif isinstance(value, list):
+        for item in value:
+            if isinstance(item, dict):
+                pygltflib.delete_empty_keys(item)
+    return value
+
+
+def _pruned_dict(pairs: Iterable[tuple[Any, Any]]) -> dict[Any, Any]:
+    """``delete_empty_keys({_asdict(k): _asdict(v) ...})`` in one walk: pygltflib drops
+    a dict's values that are None or empty (judged before their own pruning), then
+    prunes its values that are dicts (but under "extensions") and the dicts directly in
+    its lists. The trace in a long bake's scene extras is tens of thousands of small
+    dicts: one walk instead of two."""
+    out: dict[Any, Any] = {}
+    for key, value in pairs:
+        key = _asdict(key)
+        t = type(value)
+        if t in _ATOMS:
+            if not _empty(value):
+                out[key] = value
+        elif t is dict:
+            if value:
+                out[key] = _pruned_dict(value.items()) if key != "extensions" \
+                    else _asdict(value)
+        elif t is list:
+            if value:
+                out[key] = [_pruned_item(v) for v in value]
+        elif (names := _fields(t)) is not None:
+            if names:  # a dataclass becomes the dict of its fields: empty only without any
+                out[key] = _pruned_dict((n, getattr(value, n)) for n in names) \
+                    if key != "extensions" else _asdict(value)
+        else:
+            converted = _asdict(value)
+            if not _empty(converted):
+                out[key] = _prune_converted(converted, key)
+    return out
+
+
+def _pruned_item(value: Any) -> Any:
+    """An item of a list in a pruned dict: pruned when it becomes a dict."""
+    t = type(value)
+    if t is dict:
+        return _pruned_dict(value.items())
+    if t not in _ATOMS and t is not list and (names := _fields(t)) is not None:
+        return _pruned_dict((n, getattr(value, n)) for n in names)
+    converted = _asdict(value)
+    if isinstance(converted, dict):
+        pygltflib.delete_empty_keys(converted)
+    return converted
+
+
 def _json_bytes(gltf: pygltflib.GLTF2) -> bytes:
     """``gltf.to_json(separators=(",", ":"), allow_nan=False)`` byte for byte: the same
-    dict (`_asdict`), the same pruning of empty values and the same encoder."""
-    data = pygltflib.delete_empty_keys(_asdict(gltf))
+    dict (`_asdict`), the same pruning of empty values (`_pruned_dict`, in the same walk)
+    and the same encoder."""
+    names = _fields(type(gltf))
+    assert names is not None
+    data = _pruned_dict((n, getattr(gltf, n)) for n in names)
     return json.dumps(data, cls=pygltflib.JsonEncoder, separators=(",", ":"),
                       allow_nan=False).encode("utf-8")
 

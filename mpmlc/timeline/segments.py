@@ -158,8 +158,8 @@ def evaluate_segments(segments: Sequence[Segment], times: np.ndarray,
             filled.append((slice(a, b), segment.rotations, segment.root))
         else:  # another Segment (a test's): its own evaluate
             filled.append((slice(a, b), *segment.evaluate(local)))
-    for parts in gestures.values():
-        for (segment, a, b, _), w, tn in zip(parts, *_blend_inputs(parts)):
+    for pieces in gestures.values():
+        for (segment, a, b, _), w, tn in zip(pieces, *_blend_inputs(pieces)):
             key = (id(segment.motion), np.any(w > 0.0, axis=0).tobytes())
             batches.setdefault(key, (segment.motion, []))[1].append((a, b, w, tn))
     if transitions:

@@ -24,7 +24,9 @@ import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -34,8 +36,13 @@ import floor  # noqa: E402
 from bench import emit  # noqa: E402
 from generate import event_presentation, outside_events, write  # noqa: E402
 
+if TYPE_CHECKING:
+    from mpmlc.bake.evaluate import BakedTrack
+    from mpmlc.bake.options import BakeOptions
+    from mpmlc.timeline.types import Timeline
 
-def _timeline(tmp: Path, minutes: float):  # type: ignore[no-untyped-def]
+
+def _timeline(tmp: Path, minutes: float) -> tuple[Timeline, BakeOptions]:
     """The benchmark's timeline and the bake options for it."""
     from mpmlc import pipeline
     from mpmlc.bake.options import BakeOptions
@@ -54,13 +61,13 @@ def _timeline(tmp: Path, minutes: float):  # type: ignore[no-untyped-def]
                                  timeline=options)
 
 
-def _cpu(work) -> float:  # type: ignore[no-untyped-def]
+def _cpu(work: Callable[[], object]) -> float:
     start = time.process_time()
     work()
     return time.process_time() - start
 
 
-def _floor_work(timeline, fps: float):  # type: ignore[no-untyped-def]
+def _floor_work(timeline: Timeline, fps: float) -> Callable[[], object]:
     """floor.py's evaluation of the same joint-frames (agents x frames x 52 joints)."""
     import numpy as np
 
@@ -74,12 +81,28 @@ def _floor_work(timeline, fps: float):  # type: ignore[no-untyped-def]
     return lambda: [floor.evaluate(frames, footage, w) for w in weights]
 
 
-def measure(tmp: Path, minutes: float, repeat: int) -> float:
+def _halves(timeline: Timeline, options: BakeOptions) -> tuple[float, float]:
+    """CPU seconds of the poses of every agent, then of writing the GLB from them."""
     from mpmlc import __version__
     from mpmlc.atomic import write_all
-    from mpmlc.bake import bake_timeline
     from mpmlc.bake.evaluate import evaluate_timeline
     from mpmlc.bake.formats import build_document, serialise
+
+    baked: list[BakedTrack] = []
+
+    def evaluate() -> None:
+        baked.extend(evaluate_timeline(timeline, options.fps, options.secondary))
+
+    def write_out() -> None:
+        gltf, blob, base = build_document(timeline, iter(baked), options, __version__)
+        write_all([(options.output, serialise(gltf, blob, options.output, base))])
+
+    return _cpu(evaluate), _cpu(write_out)
+
+
+def measure(tmp: Path, minutes: float, repeat: int) -> float:
+    """The figures of one length; returns the stage's median CPU seconds."""
+    from mpmlc.bake import bake_timeline
     from mpmlc.diagnostics import Sink
 
     timeline, options = _timeline(tmp, minutes)
@@ -95,25 +118,14 @@ def measure(tmp: Path, minutes: float, repeat: int) -> float:
         stages.append(_cpu(stage))
         floors.append(_cpu(floor_work))
         ratios.append(stages[-1] / floors[-1])
-    evaluates, writes = [], []
-    for _ in range(max(1, repeat // 2)):
-        baked: list = []  # type: ignore[type-arg]
-        evaluates.append(_cpu(lambda: baked.extend(
-            evaluate_timeline(timeline, options.fps, options.secondary))))
-
-        def write_out() -> None:
-            gltf, blob, base = build_document(timeline, iter(baked), options, __version__)
-            write_all([(options.output, serialise(gltf, blob, options.output, base))])
-
-        writes.append(_cpu(write_out))
-        del baked
+    halves = [_halves(timeline, options) for _ in range(max(1, repeat // 2))]
     joint_frames = sum(len(t.library.skeleton.names) for t in timeline.tracks) * \
         (int(timeline.duration * options.fps) + 2)
     emit(f"{tag}_joint_frames", joint_frames, "joint-frames")
     emit(f"{tag}_first_cpu", first, "s")
     emit(f"{tag}_stage_cpu", statistics.median(stages), "s")
-    emit(f"{tag}_evaluate_cpu", statistics.median(evaluates), "s")
-    emit(f"{tag}_write_cpu", statistics.median(writes), "s")
+    emit(f"{tag}_evaluate_cpu", statistics.median(h[0] for h in halves), "s")
+    emit(f"{tag}_write_cpu", statistics.median(h[1] for h in halves), "s")
     emit(f"{tag}_floor_cpu", statistics.median(floors), "s")
     emit(f"{tag}_over_floor", statistics.median(ratios), "x")
     return statistics.median(stages)
