@@ -170,13 +170,20 @@ def exp_map(v: ArrayLike) -> Array:
     [0.0, 0.0, 1.0, 0.0]
     """
     v = _f(v)
-    angle = np.linalg.norm(v, axis=-1)
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    angle = np.sqrt(x * x + y * y + z * z)  # np.linalg.norm's sum, written out (same bits)
     half = 0.5 * angle
     small = angle < 1e-6
-    safe = np.where(small, 1.0, angle)
     # sin(x/2)/x, with its Taylor series near 0
-    k = np.where(small, 0.5 - angle * angle / 48.0, np.sin(half) / safe)
-    return np.concatenate([v * k[..., None], np.cos(half)[..., None]], axis=-1)
+    if small.any():
+        k = np.where(small, 0.5 - angle * angle / 48.0,
+                     np.sin(half) / np.where(small, 1.0, angle))
+    else:
+        k = np.sin(half) / angle
+    out = np.empty((*v.shape[:-1], 4), dtype=np.float64)
+    np.multiply(v, k[..., None], out=out[..., :3])
+    np.cos(half, out=out[..., 3])
+    return out
 
 
 def log_map(q: ArrayLike) -> Array:
@@ -189,16 +196,21 @@ def log_map(q: ArrayLike) -> Array:
     [0.3, -0.2, 0.1]
     """
     q = _f(q)
-    q = np.where((q[..., 3] < 0.0)[..., None], -q, q)
-    xyz = q[..., :3]
-    s = np.linalg.norm(xyz, axis=-1)
-    w = q[..., 3]
+    flip = q[..., 3] < 0.0
+    if flip.any():
+        q = np.where(flip[..., None], -q, q)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    s = np.sqrt(x * x + y * y + z * z)  # np.linalg.norm's sum, written out (same bits)
     angle = 2.0 * np.arctan2(s, w)
     small = s < 1e-9
-    safe = np.where(small, 1.0, s)
     # angle / s, with its limit 2 / w (w ~ 1) near the identity
-    k = np.where(small, 2.0 / np.where(w > _SMALL, w, 1.0), angle / safe)
-    return xyz * k[..., None]
+    if small.any():
+        k = np.where(small, 2.0 / np.where(w > _SMALL, w, 1.0),
+                     angle / np.where(small, 1.0, s))
+    else:
+        k = angle / s
+    result: Array = q[..., :3] * k[..., None]
+    return result
 
 
 def slerp(a: ArrayLike, b: ArrayLike, t: ArrayLike, shortest: bool = True) -> Array:
