@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mpmlc.motion import quat, timewarp
-from mpmlc.motion.sampling import sample_rotations, sample_translations
+from mpmlc.motion.sampling import sample_rotations, sample_translations, sampled_slerp
 
 Array = NDArray[np.float64]
 
@@ -157,7 +157,7 @@ class _Stacked:
         t0 = self.times[i]
         span = self.times[i + 1] - t0
         u = np.clip(np.where(span > 0.0, (t - t0) / np.where(span > 0.0, span, 1.0), 0.0), 0.0, 1.0)
-        rot = quat.slerp(self.rotations[i], self.rotations[i + 1], u[..., None])
+        rot = sampled_slerp(self.rotations, i, u)
         uu = u[..., None]
         root = (1.0 - uu) * self.translations[i] + uu * self.translations[i + 1]
         return rot, root

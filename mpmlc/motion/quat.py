@@ -16,7 +16,7 @@ Array = NDArray[np.float64]
 
 _SMALL = 1e-12
 # from this many quaternions on, slerp works in cache-sized blocks (quat_blocks.py)
-_SLERP_BLOCKS_FROM = 4096
+SLERP_BLOCKS_FROM = 4096
 
 
 def _f(x: ArrayLike) -> Array:
@@ -99,7 +99,7 @@ def normalize(q: ArrayLike, in_place: bool = False) -> Array:
     [0.0, 0.0, 0.6, 0.8]
     """
     q = _f(q)
-    if q.size >= 4 * _SLERP_BLOCKS_FROM and q.ndim >= 2:
+    if q.size >= 4 * SLERP_BLOCKS_FROM and q.ndim >= 2:
         return quat_blocks.normalize_blocks(
             q, q if in_place and q.flags.c_contiguous and q.flags.writeable
             else np.empty(q.shape))
@@ -147,7 +147,7 @@ def make_continuous(q: ArrayLike, axis: int = 0, in_place: bool = False) -> Arra
     moved = np.moveaxis(q, ax, 0)
     if moved.shape[0] < 2:
         return q if in_place else q.copy()
-    if moved[1:].size >= 4 * _SLERP_BLOCKS_FROM:
+    if moved[1:].size >= 4 * SLERP_BLOCKS_FROM:
         d = quat_blocks.dot_blocks(moved[1:], moved[:-1])
     else:
         d = _dot4(moved[1:], moved[:-1])[..., 0]
@@ -232,7 +232,7 @@ def slerp(a: ArrayLike, b: ArrayLike, t: ArrayLike, shortest: bool = True) -> Ar
     t = _f(t)[..., None]
     shape = np.broadcast_shapes(a.shape, b.shape, t.shape)
     n = int(np.prod(shape[:-1], dtype=np.int64))
-    if n < _SLERP_BLOCKS_FROM:
+    if n < SLERP_BLOCKS_FROM:
         return _slerp_small(a, b, t, shortest)
     return quat_blocks.slerp_blocks(a, b, t, shortest, shape)
 

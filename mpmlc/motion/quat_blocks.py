@@ -150,3 +150,22 @@ def normalize_blocks(q: Array, out: Array) -> Array:
         if bad.any():
             target[bad] = _IDENTITY
     return out
+
+
+def slerp_keys(keys: Array, i: np.ndarray, u: Array, shortest: bool = True) -> Array:
+    """``quat.slerp(keys[i], keys[i + 1], u[..., None])`` for footage ``keys (N, J, 4)``,
+    key indices ``i (...)`` and fractions ``u (...)``: ``(..., J, 4)``, block by block,
+    each block's two keys gathered just before its slerp (no gathered copies of the
+    whole call's keys)."""
+    j = keys.shape[1]
+    lead = i.shape
+    flat_i, flat_u = i.reshape(-1), u.reshape(-1)
+    out = np.empty((flat_i.shape[0] * j, 4), dtype=np.float64)
+    step = max(1, BLOCK // max(j, 1))
+    for s in range(0, flat_i.shape[0], step):
+        rows = flat_i[s:s + step]
+        a = keys[rows].reshape(-1, 4)
+        b = keys[rows + 1].reshape(-1, 4)
+        t = np.repeat(flat_u[s:s + step], j)
+        _slerp_block(a, b, t, shortest, out[s * j:s * j + a.shape[0]])
+    return out.reshape(*lead, j, 4)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpmlc.motion import quat
+from mpmlc.motion import quat, quat_blocks
 
 Array = NDArray[np.float64]
 
@@ -49,8 +49,19 @@ def sample_rotations(times: ArrayLike, rotations: ArrayLike, t: ArrayLike) -> Ar
     i, u = segment_positions(times, t)
     if rotations.shape[0] < 2:
         return np.broadcast_to(rotations[0], u.shape + rotations.shape[1:]).copy()
+    if rotations.ndim == 3:
+        return sampled_slerp(rotations, i, u)
     u = u.reshape(u.shape + (1,) * (rotations.ndim - 2))
     return quat.slerp(rotations[i], rotations[i + 1], u)
+
+
+def sampled_slerp(keys: Array, i: NDArray[np.intp], u: Array) -> Array:
+    """``quat.slerp(keys[i], keys[i + 1], u[..., None])``: keys ``(F, J, 4)``, key
+    indices and fractions ``(...)`` -> ``(..., J, 4)``. A large call gathers the keys
+    block by block (`quat_blocks.slerp_keys`: the same bits, no gathered copies)."""
+    if i.size * keys.shape[1] >= quat.SLERP_BLOCKS_FROM:
+        return quat_blocks.slerp_keys(keys, i, u)
+    return quat.slerp(keys[i], keys[i + 1], u[..., None])
 
 
 def sample_translations(times: ArrayLike, values: ArrayLike, t: ArrayLike) -> Array:

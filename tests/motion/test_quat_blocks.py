@@ -83,7 +83,7 @@ def _same_bits(x: np.ndarray, y: np.ndarray) -> bool:
 def test_blocked_slerp_is_bit_identical_to_the_whole_array_form(
         shape: tuple[int, ...], shortest: bool) -> None:
     a, b, t = _inputs(shape, seed=len(shape))
-    assert a[..., 0].size >= quat._SLERP_BLOCKS_FROM  # the blocked path is the one tested
+    assert a[..., 0].size >= quat.SLERP_BLOCKS_FROM  # the blocked path is the one tested
     assert _same_bits(quat.slerp(a, b, t, shortest), _whole_array_slerp(a, b, t, shortest))
 
 
@@ -171,3 +171,22 @@ def test_the_normalize_comparison_sees_a_last_bit_change() -> None:
     by_reciprocal = q * (1.0 / np.where(norm <= 1e-12, 1.0, norm))
     by_reciprocal = np.where(norm <= 1e-12, quat.identity(q.shape[:-1]), by_reciprocal)
     assert not _same_bits(quat.normalize(q), by_reciprocal)
+
+
+def test_sampled_slerp_is_slerp_of_the_gathered_keys() -> None:
+    """The footage path: keys gathered block by block (a query's block boundary falls
+    inside a row of joints too) against slerp of the gathered arrays."""
+    from mpmlc.motion.sampling import sampled_slerp
+
+    rng = np.random.default_rng(9)
+    keys = quat.normalize(rng.normal(size=(300, 37, 4)))
+    keys[::7] = keys[1::7][: keys[::7].shape[0]]  # equal neighbours: the lerp branch
+    i = rng.integers(0, 299, size=(1111, 3))
+    u = rng.uniform(size=(1111, 3))
+    u[::5] = 0.0
+    u[::9] = 1.0
+    assert i.size * 37 >= quat.SLERP_BLOCKS_FROM
+    expected = _whole_array_slerp(keys[i], keys[i + 1], np.broadcast_to(
+        u[..., None], (1111, 3, 37)).copy(), True)
+    assert _same_bits(sampled_slerp(keys, i, u), expected)
+    assert _same_bits(sampled_slerp(keys, i[:3], u[:3]), expected[:3])  # a small call
