@@ -89,8 +89,12 @@ def evaluate_blend(tracks: Sequence[SampleTrack], boundaries: ArrayLike, weights
         mask, held, moving = still
         rot_moving, root = evaluate_blend(moving, b, w, tn)
         rot = np.empty((tn.shape[0], mask.shape[0], 4), dtype=np.float64)
-        rot[:, mask] = held
-        rot[:, ~mask] = rot_moving
+        # run by run of joints (a boolean mask along axis 1 is an element-wise scatter,
+        # three times slower): the same values in the same places
+        for (a, stop), c in zip(*_runs(~mask)):
+            rot[:, a:stop] = rot_moving[:, c:c + stop - a]
+        for (a, stop), c in zip(*_runs(mask)):
+            rot[:, a:stop] = held[c:c + stop - a]
         return rot, root
     q = tn.shape[0]
     j = tracks[0].rotations.shape[1]
@@ -124,6 +128,19 @@ def evaluate_blend(tracks: Sequence[SampleTrack], boundaries: ArrayLike, weights
         rot_out[sl] = blend_rotations(rots, wu[sl])
         root_out[sl] = blend_translations(roots, wu[sl])
     return rot_out, root_out
+
+
+def _runs(mask: np.ndarray) -> tuple[list[tuple[int, int]], list[int]]:
+    """The runs ``[a, stop)`` of True in ``mask (J,)``, and where each starts among the
+    True entries.
+
+    >>> _runs(np.array([True, True, False, True]))
+    ([(0, 2), (3, 4)], [0, 2])
+    """
+    edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    runs = list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()))
+    starts = np.cumsum([0] + [stop - a for a, stop in runs[:-1]]).tolist()
+    return runs, starts
 
 
 class _Stacked:

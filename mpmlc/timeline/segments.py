@@ -175,7 +175,10 @@ def evaluate_segments(segments: Sequence[Segment], times: np.ndarray,
                                    np.concatenate([tn for _, _, _, tn in parts]))
         filled.append((rows, rot, root))
     joints = filled[0][1].shape[-2] if filled else rest[0].shape[0]  # type: ignore[index]
-    if rest is not None:
+    # segments in time order split the times into consecutive runs, each filled below:
+    # the rest pose would be written only to be overwritten (30 MB a track)
+    covered = bool(np.all(cuts[1:] >= cuts[:-1]))
+    if rest is not None and not covered:
         rotations = np.broadcast_to(rest[0], (q_count, joints, 4)).copy()
         translations = np.broadcast_to(rest[1], (q_count, 3)).copy()
     else:
