@@ -25,6 +25,7 @@ import numpy as np
 
 from mpmlc.library.types import MotionData
 from mpmlc.motion import quat
+from mpmlc.motion.blend import runs_of
 from mpmlc.motion.sampling import sample_rotations
 from mpmlc.timeline.state import mapped
 from mpmlc.timeline.types import EntityTrack
@@ -114,8 +115,13 @@ def apply_secondary_layers(track: EntityTrack, times: np.ndarray, rotations: np.
         # in blocks of frames that stay in the cache (every step is per frame and joint,
         # so the bits are those of one call over all frames)
         step = max(1, _BLOCK_QUATERNIONS // joints.size)
+        active = np.zeros(rest.shape[0], dtype=bool)
+        active[joints] = True
+        runs = list(zip(*runs_of(active)))  # joints are read by np.take, written run by run
         for a in range(0, times.shape[0], step):
             rows = slice(a, a + step)
             layer = sample_rotations(footage.times, keys, local[rows])
-            out[rows, joints] = apply_layer(out[rows, joints], layer, still, amp[rows])
+            layered = apply_layer(np.take(out[rows], joints, axis=1), layer, still, amp[rows])
+            for (first, stop), c in runs:
+                out[rows, first:stop] = layered[:, c:c + stop - first]
     return out

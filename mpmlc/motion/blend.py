@@ -91,9 +91,9 @@ def evaluate_blend(tracks: Sequence[SampleTrack], boundaries: ArrayLike, weights
         rot = np.empty((tn.shape[0], mask.shape[0], 4), dtype=np.float64)
         # run by run of joints (a boolean mask along axis 1 is an element-wise scatter,
         # three times slower): the same values in the same places
-        for (a, stop), c in zip(*_runs(~mask)):
+        for (a, stop), c in zip(*runs_of(~mask)):
             rot[:, a:stop] = rot_moving[:, c:c + stop - a]
-        for (a, stop), c in zip(*_runs(mask)):
+        for (a, stop), c in zip(*runs_of(mask)):
             rot[:, a:stop] = held[c:c + stop - a]
         return rot, root
     q = tn.shape[0]
@@ -130,11 +130,11 @@ def evaluate_blend(tracks: Sequence[SampleTrack], boundaries: ArrayLike, weights
     return rot_out, root_out
 
 
-def _runs(mask: np.ndarray) -> tuple[list[tuple[int, int]], list[int]]:
+def runs_of(mask: np.ndarray) -> tuple[list[tuple[int, int]], list[int]]:
     """The runs ``[a, stop)`` of True in ``mask (J,)``, and where each starts among the
     True entries.
 
-    >>> _runs(np.array([True, True, False, True]))
+    >>> runs_of(np.array([True, True, False, True]))
     ([(0, 2), (3, 4)], [0, 2])
     """
     edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))

@@ -54,4 +54,6 @@ def apply_layer(primary: ArrayLike, layer: ArrayLike, rest: ArrayLike,
     eq, opposite = lay == r, lay == -r
     same = (eq[..., 0] & eq[..., 1] & eq[..., 2] & eq[..., 3]) | \
         (opposite[..., 0] & opposite[..., 1] & opposite[..., 2] & opposite[..., 3])
-    return np.where(same[..., None], p, out)
+    if same.any():
+        np.copyto(out, p, where=same[..., None])
+    return out
