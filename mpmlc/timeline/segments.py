@@ -192,13 +192,24 @@ def evaluate_segments(segments: Sequence[Segment], times: np.ndarray,
 def _blend_inputs(parts: Sequence[tuple[GestureSegment, int, int, np.ndarray]]
                   ) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Each segment's ``blend_inputs`` at its times, for segments of one motion: the
-    Shepard weights of all their adverb values in one call (the weights are per row, so
-    each segment gets the bits of its own call; a bake has hundreds of segments)."""
+    adverb values of the segments that share an adverb spec and state curves in one
+    call, and the Shepard weights of all of them in one call (both are per time, so each
+    segment gets the bits of its own call; a bake has hundreds of segments, of a handful
+    of specs)."""
     if len(parts) == 1:
         segment, _, _, local = parts[0]
         w, tn = segment.blend_inputs(local)
         return [w], [tn]
-    values = [segment.adverb_values(local) for segment, _, _, local in parts]
+    groups: dict[tuple[int, int], list[int]] = {}
+    for n, (segment, _, _, _) in enumerate(parts):
+        groups.setdefault((id(segment.adverbs), id(segment.curves)), []).append(n)
+    values: list[np.ndarray] = [np.empty(0)] * len(parts)
+    for members in groups.values():
+        first = parts[members[0]][0]
+        times = [parts[n][3] for n in members]
+        joined = first.adverbs.values(np.concatenate(times), first.curves)
+        for n, v in zip(members, np.split(joined, np.cumsum([t.shape[0] for t in times])[:-1])):
+            values[n] = v
     weights = parts[0][0].motion.weights(np.concatenate(values))
     cuts = np.cumsum([v.shape[0] for v in values])[:-1]
     return (np.split(weights, cuts),
