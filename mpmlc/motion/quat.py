@@ -230,11 +230,12 @@ def slerp(a: ArrayLike, b: ArrayLike, t: ArrayLike, shortest: bool = True) -> Ar
     a = _f(a)
     b = _f(b)
     t = _f(t)[..., None]
-    shape = np.broadcast_shapes(a.shape, b.shape, t.shape)
-    n = int(np.prod(shape[:-1], dtype=np.int64))
-    if n < SLERP_BLOCKS_FROM:
+    # the largest input's count decides (cheap: the junctions make hundreds of tiny calls;
+    # both forms give the same bits)
+    if max(a.size >> 2, b.size >> 2, t.size) < SLERP_BLOCKS_FROM:
         return _slerp_small(a, b, t, shortest)
-    return quat_blocks.slerp_blocks(a, b, t, shortest, shape)
+    return quat_blocks.slerp_blocks(a, b, t, shortest,
+                                    np.broadcast_shapes(a.shape, b.shape, t.shape))
 
 
 def _slerp_small(a: Array, b: Array, t: Array, shortest: bool) -> Array:

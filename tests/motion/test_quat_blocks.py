@@ -1,7 +1,8 @@
 """quat_blocks (large calls block by block, components as planes) gives bit for bit what
-the whole-array form gives. `_whole_array_slerp` is quat.slerp as it was before the
-blocks (kept here as the reference); a negative control shows that the comparison sees
-a last-bit change."""
+the whole-array forms give: slerp, the footage path's per-block key gather, normalize and
+make_continuous (in and out of place). `_whole_array_*` are quat's functions as they were
+before the blocks (kept here as the references); negative controls show that the
+comparisons see a last-bit change."""
 
 from __future__ import annotations
 
