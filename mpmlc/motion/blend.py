@@ -86,14 +86,14 @@ def evaluate_blend(tracks: Sequence[SampleTrack], boundaries: ArrayLike, weights
     still = _still_joints(tracks)
     if still is not None:
         # joints that no sample moves hold their one rotation: blend the others only
-        mask, held, moving = still
+        mask, held, moving, moving_runs, held_runs = still
         rot_moving, root = evaluate_blend(moving, b, w, tn)
         rot = np.empty((tn.shape[0], mask.shape[0], 4), dtype=np.float64)
         # run by run of joints (a boolean mask along axis 1 is an element-wise scatter,
         # three times slower): the same values in the same places
-        for (a, stop), c in zip(*runs_of(~mask)):
+        for (a, stop), c in zip(*moving_runs):
             rot[:, a:stop] = rot_moving[:, c:c + stop - a]
-        for (a, stop), c in zip(*runs_of(mask)):
+        for (a, stop), c in zip(*held_runs):
             rot[:, a:stop] = held[c:c + stop - a]
         return rot, root
     q = tn.shape[0]
@@ -203,7 +203,8 @@ def _stacked(tracks: Sequence[SampleTrack]) -> _Stacked | None:
     return result
 
 
-_Still = tuple[np.ndarray, np.ndarray, list[SampleTrack]]
+_Runs = tuple[list[tuple[int, int]], list[int]]
+_Still = tuple[np.ndarray, np.ndarray, list[SampleTrack], _Runs, _Runs]
 # keyed by the arrays' ids; each entry holds its arrays, so an id cannot be reused while
 # it is cached (a handful of libraries per process: a small bound is plenty)
 _STILL_CACHE: OrderedDict[tuple[int, ...], tuple[list[np.ndarray], _Still | None]] = OrderedDict()
@@ -213,8 +214,9 @@ _STILL_CACHE_SIZE = 256
 def _still_joints(tracks: Sequence[SampleTrack]) -> _Still | None:
     """For a motion's read-only footage (the library's), the joints whose rotation is the
     same in every frame of every sample: ``(mask (J,), their rotation (S, 4), the tracks
-    on the other joints)``; None when there are none, or the arrays may change. Found
-    once per set of arrays."""
+    on the other joints, the runs of moving and of still joints)``; None when there are
+    none, or the arrays may change. Found once per set of arrays (the body blends three
+    poses at every junction: the runs are not recomputed for each)."""
     arrays = [tr.rotations for tr in tracks]
     if any(not isinstance(a, np.ndarray) or a.flags.writeable or a.ndim != 3 for a in arrays):
         return None
@@ -231,7 +233,7 @@ def _still_joints(tracks: Sequence[SampleTrack]) -> _Still | None:
         moving = [SampleTrack(tr.times,
                               _read_only(np.ascontiguousarray(tr.rotations[:, ~mask])),
                               tr.translations) for tr in tracks]
-        result = (mask, first[mask].copy(), moving)
+        result = (mask, first[mask].copy(), moving, runs_of(~mask), runs_of(mask))
     _STILL_CACHE[key] = (arrays, result)
     while len(_STILL_CACHE) > _STILL_CACHE_SIZE:
         _STILL_CACHE.popitem(last=False)
