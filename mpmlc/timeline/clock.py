@@ -46,6 +46,11 @@ class Profile(Protocol):
         `until`; ``(None, when)`` when it changes at `t`, until at least `when`."""
         ...
 
+    def longest(self, first: int, stop: int) -> float:
+        """An upper bound on the time from boundary `first` to boundary `stop` under any
+        weights (the longest sample's: a blend's boundaries are a convex combination)."""
+        ...
+
 
 def interpolate_knots(kt: np.ndarray, kv: np.ndarray, times: np.ndarray) -> np.ndarray:
     """Piecewise-linear `t_n` through knots `(kt, kv)` at `times (Q,)`; at a jump (two
@@ -255,9 +260,11 @@ class Clock:
                     continue
             if cache is None or not (cache_k <= k < cache_k + cache.shape[1]):
                 cache_k = k
-                # the steps up to the ramp's end (the profile may hold from there on)
-                size = (_CHUNK if ramp_until == math.inf
-                        else min(_CHUNK, max(1, math.ceil((ramp_until - g) / h) + 1)))
+                # the steps up to the ramp's end (the profile may hold from there on) or
+                # to where the gesture must have reached `stop`, whichever comes first
+                ahead = min(ramp_until - g, profile.longest(m, stop) + (t - g))
+                size = (_CHUNK if ahead == math.inf
+                        else min(_CHUNK, max(1, math.ceil(ahead / h) + 2)))
                 steps = k + np.arange(size + 1, dtype=np.float64)
                 grid = self.anchor + steps[:-1] * h
                 # (n, CHUNK): each phase's blended lengths contiguous, for _advance

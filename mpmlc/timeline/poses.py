@@ -137,6 +137,12 @@ class GestureProfile:
         values = self.adverbs.values_at(t, self.curves)
         return self.cache.held_lengths(self.motion, values), until
 
+    def longest(self, first: int, stop: int) -> float:
+        """The longest sample's time from boundary `first` to `stop` (a bound for any
+        blend, whose boundaries are a convex combination of the samples')."""
+        b = self.motion.boundaries
+        return float(np.max(b[:, stop] - b[:, first]))
+
     def __call__(self, grid: np.ndarray) -> np.ndarray:
         """Grid times (S,) -> blended boundaries (S, P)."""
         m, adverbs, curves = self.motion, self.adverbs, self.curves

@@ -28,6 +28,9 @@ class _GridOnly:
     def held(self, t: float) -> tuple[list[float] | None, float]:
         return None, np.inf
 
+    def longest(self, first: int, stop: int) -> float:
+        return self.profile.longest(first, stop)
+
 
 def _beat_spec() -> tuple[object, AdverbSpec]:
     beat = synthetic_library().motions["beat"]
@@ -137,6 +140,9 @@ def test_the_comparison_tells_a_wrong_phase_length() -> None:
             lengths, until = profile.held(t)
             assert lengths is not None
             return [lengths[0], lengths[1] + 1e-9, *lengths[2:]], until
+
+        def longest(self, first: int, stop: int) -> float:
+            return profile.longest(first, stop)
 
     closed, grid = Clock(0.0, 4, 0.0, 0), Clock(0.0, 4, 0.0, 0)
     closed.integrate(0.0, _Off(), 4, frozenset(), None, 1e9)
