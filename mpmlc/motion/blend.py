@@ -48,8 +48,8 @@ def blend_rotations(rotations: ArrayLike, weights: ArrayLike) -> Array:
     r = np.asarray(rotations, dtype=np.float64)
     w = np.asarray(weights, dtype=np.float64)
     ref_idx = np.argmax(w, axis=1)
-    ref = np.take_along_axis(r, ref_idx[:, None, None, None], axis=1)  # (Q, 1, J, 4)
-    sign = np.where(np.sum(r * ref, axis=-1) < 0.0, -1.0, 1.0)  # (Q, K, J)
+    ref = r[np.arange(r.shape[0]), ref_idx][:, None]  # (Q, 1, J, 4)
+    sign = np.where(quat.dot(r, ref) < 0.0, -1.0, 1.0)  # (Q, K, J)
     acc = np.einsum("qk,qkj,qkjc->qjc", w, sign, r)
     return quat.normalize(acc)
 

@@ -116,7 +116,7 @@ def dot(a: ArrayLike, b: ArrayLike) -> Array:
     >>> float(dot([0, 0, 0, 1.0], [0, 0, 0, -1.0]))
     -1.0
     """
-    result: Array = np.sum(_f(a) * _f(b), axis=-1)
+    result: Array = _dot4(_f(a), _f(b))[..., 0]
     return result
 
 
