@@ -260,11 +260,12 @@ class Clock:
                     continue
             if cache is None or not (cache_k <= k < cache_k + cache.shape[1]):
                 cache_k = k
-                # the steps up to the ramp's end (the profile may hold from there on) or
-                # to where the gesture must have reached `stop`, whichever comes first
-                ahead = min(ramp_until - g, profile.longest(m, stop) + (t - g))
-                size = (_CHUNK if ahead == math.inf
-                        else min(_CHUNK, max(1, math.ceil(ahead / h) + 2)))
+                # the steps that begin before the ramp's end (from there the profile may
+                # hold: held() decides) and that the gesture can still need before `stop`
+                size = _CHUNK
+                if ramp_until < math.inf:
+                    size = min(size, math.ceil((ramp_until - g) / h))
+                size = max(1, min(size, math.ceil((profile.longest(m, stop) + t - g) / h) + 1))
                 steps = k + np.arange(size + 1, dtype=np.float64)
                 grid = self.anchor + steps[:-1] * h
                 # (n, CHUNK): each phase's blended lengths contiguous, for _advance
