@@ -18,6 +18,7 @@ C_E``) the blend adds no velocity at the ends: the transition is C1 at both junc
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -29,7 +30,6 @@ from mpmlc.motion import quat
 from mpmlc.motion.bezier import (
     bezier_points_at,
     bezier_rotations_at,
-    hermite_controls_points,
 )
 
 Array = NDArray[np.float64]
@@ -178,17 +178,31 @@ def time_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: 
     inner = quat.multiply(np.stack([q_s, q_e]),
                           quat.exp_map(np.stack([w_s * (1.0 / 3.0), w_e * (-1.0 / 3.0)])))
     corners = np.stack([q_s, inner[0], inner[1], q_e])  # b0, b1, b2, b3
-    sides = quat.angle_between(corners, corners[[1, 2, 3, 0]])  # (4, J)
-    per_rot = np.zeros(sides.shape[1]) + sides[0] + sides[1] + sides[2] + sides[3]
-    b = hermite_controls_points(start.translation, start.velocity, end.translation,
-                                end.velocity, 1.0)
-    root_sides = np.linalg.norm(np.stack([b[1] - b[0], b[2] - b[1], b[3] - b[2],
-                                          b[0] - b[3]]), axis=-1)
-    per_root = np.zeros(()) + root_sides[0] + root_sides[1] + root_sides[2] + root_sides[3]
+    sides = quat.angle_between(corners, corners[[1, 2, 3, 0]])  # (4, J), each >= +0
+    per_rot = ((sides[0] + sides[1]) + sides[2]) + sides[3]  # 0 + a side is that side
+    per_root = _root_perimeter(start, end)
     lengths = np.append(np.asarray(limb_lengths, dtype=np.float64), root_length)
     durations = k * lengths * np.append(per_rot, per_root) / 2.0
-    dur_max = float(np.clip(np.max(durations), MIN_DURATION, MAX_DURATION))
+    dur_max = min(max(float(np.max(durations)), MIN_DURATION), MAX_DURATION)
     return TransitionTiming(start, end, q_e, durations, dur_max)
+
+
+def _root_perimeter(start: Junction, end: Junction) -> float:
+    """The root's closed control polygon with ``T = 1 s`` (`hermite_controls_points`), in
+    Python floats: three numbers a corner, the operations of the array form in its order
+    (``np.linalg.norm`` sums the squares left to right), so the same bits."""
+    p0 = [float(x) for x in start.translation]
+    v0 = [float(x) for x in start.velocity]
+    p1 = [float(x) for x in end.translation]
+    v1 = [float(x) for x in end.velocity]
+    b = [p0, [p + v * (1.0 / 3.0) for p, v in zip(p0, v0)],
+         [p - v * (1.0 / 3.0) for p, v in zip(p1, v1)], p1]
+    total = 0.0
+    for i in range(4):
+        a, c = b[i], b[(i + 1) % 4]
+        dx, dy, dz = c[0] - a[0], c[1] - a[1], c[2] - a[2]
+        total += math.sqrt((dx * dx + dy * dy) + dz * dz)
+    return total
 
 
 def plan_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: float = 0.5,
