@@ -44,7 +44,7 @@ def _frozen(*arrays: np.ndarray) -> None:
 
 
 class PoseCache:
-    """One body's cached entries, end poses and clock profiles (all read-only)."""
+    """One body's cached weights, entries, end poses and held phase lengths (read-only)."""
 
     def __init__(self) -> None:
         self._entries: dict[tuple[int, bytes], tuple[MotionData, Junction]] = {}
@@ -145,9 +145,6 @@ class GestureProfile:
 
     def __call__(self, grid: np.ndarray) -> np.ndarray:
         """Grid times (S,) -> blended boundaries (S, P)."""
-        m, adverbs, curves = self.motion, self.adverbs, self.curves
-        if not adverbs.bound:
-            prof = m.blended_boundaries(adverbs.values(np.zeros(1), {}))
-            return np.broadcast_to(prof, (grid.shape[0], prof.shape[1]))
-        # the clock asks only over a ramp: where the states hold it asks `held`
-        return m.blended_boundaries(adverbs.values(grid, curves))
+        # the clock asks only over a ramp of a bound state: where the states hold (and
+        # always for adverbs bound to none) `held` answers
+        return self.motion.blended_boundaries(self.adverbs.values(grid, self.curves))
