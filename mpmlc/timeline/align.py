@@ -19,7 +19,6 @@ from typing import TYPE_CHECKING
 from mpmlc.diagnostics import codes
 from mpmlc.timeline.body import GestureRequest
 from mpmlc.timeline.runs import ActionKey, ActionRun
-from mpmlc.timeline.state import adverb_spec
 from mpmlc.timeline.sync import ref_time
 from mpmlc.timeline.types import TraceEvent
 from mpmlc.timeline.verbs import gesture_motion, literals
@@ -59,7 +58,7 @@ def realign(s: Scheduler, a: ActionRun, t: float) -> float | None:
     entity = s.doc.entity(a.receiver)
     if body is None or motion is None or entity is None or not k:
         return None
-    spec = adverb_spec(entity, motion, literals(a))
+    spec = body.state.adverb_spec(motion, literals(a))
     probe = GestureRequest(motion, spec, None, None, "", "")
 
     def miss(b: float) -> float | None:
@@ -111,7 +110,7 @@ def lead_time(s: Scheduler, a: ActionRun, at: float) -> float:
     k = motion.decl.phase_index(a.action.align)
     if k is None:
         return 0.0
-    spec = adverb_spec(entity, motion, literals(a))
+    spec = body.state.adverb_spec(motion, literals(a))
     prof = motion.blended_boundaries(spec.values_at(at, body.state.curves()))[0]
     lead = float(prof[k] - prof[0])
     if k == 0:

@@ -33,7 +33,6 @@ GRID_STEP = 1.0 / 240.0
 _CHUNK = 1024  # at most this many grid steps' profiles are computed at once
 
 
-
 class Profile(Protocol):
     """A gesture's blended phase boundaries over time (timeline/poses.GestureProfile)."""
 
@@ -97,15 +96,10 @@ class Clock:
                             np.asarray(self.tns, dtype=np.float64))
         return self._arrays
 
-    def tn_at(self, times: np.ndarray) -> np.ndarray:
-        """`t_n` at `times (Q,)`, linear between knots, clamped at both ends."""
-        kt, kv = self.arrays()
-        return interpolate_knots(kt, kv, times)
-
     def tn_one(self, t: float) -> float:
-        """`tn_at` at one time, in Python floats on the knot lists: the same operations
-        as `interpolate_knots`, so the same bits (the body asks at one time at every
-        interruption and gesture end)."""
+        """`t_n` at one time: `interpolate_knots`' operations in Python floats on the knot
+        lists, so the same bits (the body asks at one time at every interruption and
+        gesture end)."""
         kt, kv = self.times, self.tns
         if len(kt) == 1 or t >= kt[-1]:
             return kv[-1]

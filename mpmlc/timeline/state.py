@@ -65,7 +65,7 @@ class StateStore:
         return {name: self.curve(name) for name in self._ramps}
 
     def value(self, name: str, t: float) -> float:
-        return float(self.curve(name).values(np.array([t]))[0])
+        return self.curve(name).value_at(t)
 
     def ramp(self, name: str, t: float, target: float, seconds: float) -> tuple[float, float]:
         """Start a ramp at `t`; returns (from, to) after clamping. Ramps come in time order."""

@@ -146,21 +146,11 @@ class StateCurve:
         [0.0, 0.5, 1.0]
         """
         times = np.asarray(times, dtype=np.float64)
+        if times.size == 1:  # one time: `value_at`, the same operations on one float
+            return np.full(times.shape, self.value_at(float(times.reshape(-1)[0])))
         out = np.full(times.shape, self.default, dtype=np.float64)
         if len(self.ramps) > 1:
             starts, ordered = self._starts
-            if ordered and times.size == 1:
-                # one time (the timeline asks at every junction and gesture start): its
-                # ramp found without the masks below, the same operations on it
-                i = bisect.bisect_right(self._start_list, float(times.reshape(-1)[0])) - 1
-                if i >= 0:
-                    t0, t1, v0, v1 = self.ramps[i]
-                    if t1 > t0:
-                        u = np.clip((times - t0) / (t1 - t0), 0.0, 1.0)
-                        out[...] = _between(v0, v1, u * u * (3.0 - 2.0 * u))
-                    else:
-                        out[...] = v1
-                return out
             if ordered:
                 # the last ramp begun by each time wins (what the loop below gives): only
                 # the ramps that some time falls in are computed, not every ramp at every

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mpmlc.timeline.clock import Clock, Profile
+from mpmlc.timeline.clock import Clock, Profile, interpolate_knots
 from mpmlc.timeline.poses import PoseCache
 from mpmlc.timeline.state import AdverbSpec
 from mpmlc.timeline.types import StateCurve
@@ -53,6 +53,10 @@ def _curves(rng: np.random.Generator) -> dict[str, StateCurve]:
     return out
 
 
+def _tn(clock: Clock, times: np.ndarray) -> np.ndarray:
+    return interpolate_knots(*clock.arrays(), times)
+
+
 def _pair(anchor: float, profile: Profile, skip: frozenset[int] = frozenset()
           ) -> tuple[Clock, Clock]:
     closed, grid = Clock(anchor, 4, 0.0, 0), Clock(anchor, 4, 0.0, 0)
@@ -67,7 +71,7 @@ def _agree(closed: Clock, grid: Clock) -> None:
         assert closed.crossings[b] == pytest.approx(c, abs=1e-12), b
     assert closed.jumped == grid.jumped
     times = np.linspace(closed.anchor - 0.1, max(grid.times) + 0.1, 2001)
-    assert np.max(np.abs(closed.tn_at(times) - grid.tn_at(times))) < 1e-12
+    assert np.max(np.abs(_tn(closed, times) - _tn(grid, times))) < 1e-12
 
 
 def test_closed_form_agrees_with_the_grid_on_random_ramps() -> None:
@@ -103,7 +107,7 @@ def test_a_ramp_later_in_the_gesture_reintegrates_from_its_start() -> None:
     early = np.linspace(0.3, 1.2345, 50)
     first = Clock(0.3, 4, 0.0, 0)
     first.integrate(0.3, PoseCache().profile(beat, spec, held), 4, frozenset(), None, 1e9)
-    assert np.max(np.abs(clocks[0].tn_at(early) - first.tn_at(early))) < 1e-12
+    assert np.max(np.abs(_tn(clocks[0], early) - _tn(first, early))) < 1e-12
 
 
 def test_skips_and_forced_jumps_agree() -> None:
@@ -152,7 +156,7 @@ def test_the_comparison_tells_a_wrong_phase_length() -> None:
     assert len(closed.times) == 5 and len(grid.times) > 100  # a knot a crossing; a step
 
 
-def test_tn_one_gives_the_bits_of_tn_at() -> None:
+def test_tn_one_gives_the_bits_of_interpolate_knots() -> None:
     """The body's one-time `t_n` (Python floats on the knot lists) against the vectorised
     interpolation, on held and gridded clocks with skips and jumps, at and between knots."""
     beat, spec = _beat_spec()
@@ -164,6 +168,6 @@ def test_tn_one_gives_the_bits_of_tn_at() -> None:
         for clock in (closed, grid):
             times = np.concatenate([clock.times, rng.uniform(clock.anchor - 0.5,
                                                              clock.times[-1] + 0.5, 50)])
-            want = clock.tn_at(times)
+            want = _tn(clock, times)
             got = np.array([clock.tn_one(t) for t in times.tolist()])
             assert got.tobytes() == want.tobytes()

@@ -62,8 +62,8 @@ def _random_curve(rng: np.random.Generator, ordered: bool = True) -> StateCurve:
 
 
 def test_value_at_gives_the_bits_of_values() -> None:
-    """value_at (Python floats) against the numpy loop, ramps in and out of order, huge
-    values whose differences overflow."""
+    """value_at (Python floats, also `values` at one time) against the numpy loop over
+    every ramp, ramps in and out of order, huge values whose differences overflow."""
     rng = np.random.default_rng(12)
     for k in range(300):
         curve = _random_curve(rng, ordered=k % 4 != 0)
@@ -71,7 +71,7 @@ def test_value_at_gives_the_bits_of_values() -> None:
         for t in np.concatenate([rng.uniform(-1.0, 14.0, 20), starts,
                                  np.array(starts) + 0.25]).tolist():
             one = np.array([t])
-            assert np.float64(curve.value_at(t)).tobytes() == curve.values(one).tobytes()
+            assert np.float64(curve.value_at(t)).tobytes() == _loop(curve, one).tobytes()
 
 
 def test_adverb_values_at_one_time_give_the_bits_of_many() -> None:
@@ -102,4 +102,4 @@ def test_the_bit_comparison_tells_a_changed_value() -> None:
     """Negative control: one ulp apart is caught by the comparison used above."""
     curve = StateCurve("x", 0.0, ((1.0, 3.0, 0.0, 1.0),))
     bumped = np.nextafter(curve.value_at(2.0), 2.0)
-    assert np.float64(bumped).tobytes() != curve.values(np.array([2.0])).tobytes()
+    assert np.float64(bumped).tobytes() != _loop(curve, np.array([2.0])).tobytes()
