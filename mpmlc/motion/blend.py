@@ -6,14 +6,16 @@ hemisphere of the highest-weight sample, normalised; root translation: weighted 
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpmlc.motion import quat, timewarp
+from mpmlc.motion import blend_small, quat, timewarp
 from mpmlc.motion.sampling import sample_rotations, sample_translations, sampled_slerp
 
 Array = NDArray[np.float64]
@@ -97,6 +99,10 @@ def evaluate_blend(tracks: Sequence[SampleTrack], boundaries: ArrayLike, weights
             rot[:, a:stop] = held[c:c + stop - a]
         return rot, root
     q = tn.shape[0]
+    if q <= blend_small.MAX_QUERIES:
+        small = _evaluate_small(tracks, b, w, tn)
+        if small is not None:
+            return small
     j = tracks[0].rotations.shape[1]
     used = np.flatnonzero(np.any(w > 0.0, axis=0))
     if used.size == 0:
@@ -130,6 +136,23 @@ def evaluate_blend(tracks: Sequence[SampleTrack], boundaries: ArrayLike, weights
     return rot_out, root_out
 
 
+def _evaluate_small(tracks: Sequence[SampleTrack], b: Array, w: Array,
+                    tn: Array) -> tuple[Array, Array] | None:
+    """A few queries in the floats-and-one-gather form (`blend_small`); None where that
+    form does not apply (footage that may change or has one key, a time not finite)."""
+    stacked = _stacked(tracks)
+    times = tn.tolist()
+    if stacked is None or not all(math.isfinite(x) for x in times):
+        return None
+    columns = np.any(w > 0.0, axis=0).tolist()
+    used = [k for k, on in enumerate(columns) if on] or [0]
+    rots, roots, _ = blend_small.sample(stacked, used, times, b.tolist())
+    if len(used) == 1:
+        return rots[:, 0], roots[:, 0]
+    wu = w[:, used]
+    return blend_rotations(rots, wu), blend_translations(roots, wu)
+
+
 def runs_of(mask: np.ndarray) -> tuple[list[tuple[int, int]], list[int]]:
     """The runs ``[a, stop)`` of True in ``mask (J,)``, and where each starts among the
     True entries.
@@ -161,6 +184,13 @@ class _Stacked:
         self.times = np.concatenate(self.each_times).astype(np.float64)
         self.rotations = np.concatenate([tr.rotations for tr in tracks]).astype(np.float64)
         self.translations = np.concatenate([tr.translations for tr in tracks]).astype(np.float64)
+        # for blend_small: each footage's key times and first key as Python numbers
+        self.times_lists = [t.tolist() for t in self.each_times]
+        self.offsets = self.offset.tolist()
+
+    @cached_property
+    def key_table(self) -> blend_small.KeyTable:
+        return blend_small.KeyTable(self.rotations)
 
     def sample(self, used: np.ndarray, t: np.ndarray) -> tuple[Array, Array]:
         """Footages ``used (K',)`` at their times ``t (Q, K')``: ``rotations (Q, K', J, 4),

@@ -109,5 +109,5 @@ def test_motion_imports_numpy_only() -> None:
             for name in names:
                 top = name.split(".")[0]
                 allowed = {"numpy", "__future__", "dataclasses", "collections", "functools",
-                           "typing", "math"}
+                           "typing", "math", "bisect"}
                 assert top in allowed or name.startswith("mpmlc.motion"), (path.name, name)
