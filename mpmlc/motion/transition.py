@@ -66,6 +66,19 @@ class Junction:
     translation: np.ndarray
     velocity: np.ndarray
 
+    @cached_property
+    def tail_corner(self) -> tuple[Array, Array]:
+        """As the end ``C_E`` of eq. 5's polygon: its inner corner ``b2 = q exp(-w / 3)``
+        (``T = 1 s``) and the side from it to ``b3 = q``. Both as if ``C_E`` were not
+        moved into the start's hemisphere: the polygon's sides are angles, which a
+        joint's sign does not change (bit for bit: negating a factor negates each
+        product and sum exactly), so an end junction met again (a gesture's entry, the
+        rest pose) has them computed once."""
+        q = np.asarray(self.rotations, dtype=np.float64)
+        w = np.asarray(self.angular_velocity, dtype=np.float64)
+        corner = quat.multiply(q, quat.exp_map(w * (-1.0 / 3.0)))
+        return corner, quat.angle_between(corner, q)
+
 
 def junction_from_poses(rotations: ArrayLike, translations: ArrayLike, h: float,
                         scheme: str = "central") -> Junction:
@@ -150,9 +163,13 @@ class TransitionTiming:
 
     start: Junction
     end: Junction
-    end_rotations: np.ndarray
     durations: np.ndarray
     duration: float
+
+    @cached_property
+    def end_rotations(self) -> Array:
+        return quat.align_hemisphere(np.asarray(self.end.rotations, dtype=np.float64),
+                                     np.asarray(self.start.rotations, dtype=np.float64))
 
     @cached_property
     def plan(self) -> TransitionPlan:
@@ -172,19 +189,18 @@ def time_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: 
     """
     q_s = np.asarray(start.rotations, dtype=np.float64)
     w_s = np.asarray(start.angular_velocity, dtype=np.float64)
-    q_e = quat.align_hemisphere(np.asarray(end.rotations, dtype=np.float64), q_s)
-    w_e = np.asarray(end.angular_velocity, dtype=np.float64)
-    # hermite_controls_rotations(q_s, w_s, q_e, w_e, 1.0), both tangent controls at once
-    inner = quat.multiply(np.stack([q_s, q_e]),
-                          quat.exp_map(np.stack([w_s * (1.0 / 3.0), w_e * (-1.0 / 3.0)])))
-    corners = np.stack([q_s, inner[0], inner[1], q_e])  # b0, b1, b2, b3
-    sides = quat.angle_between(corners, corners[[1, 2, 3, 0]])  # (4, J), each >= +0
-    per_rot = ((sides[0] + sides[1]) + sides[2]) + sides[3]  # 0 + a side is that side
+    q_e = np.asarray(end.rotations, dtype=np.float64)
+    # hermite_controls_rotations(q_s, w_s, q_e, w_e, 1.0): b0 = q_s, b1, b2, b3 = q_e,
+    # with C_E as given, not moved into q_s's hemisphere (the sides are the same angles)
+    b1 = quat.multiply(q_s, quat.exp_map(w_s * (1.0 / 3.0)))
+    b2, side2 = end.tail_corner
+    sides = quat.angle_between(np.stack([q_s, b1, q_e]), np.stack([b1, b2, q_s]))  # >= +0
+    per_rot = ((sides[0] + sides[1]) + side2) + sides[2]  # 0 + a side is that side
     per_root = _root_perimeter(start, end)
     lengths = np.append(np.asarray(limb_lengths, dtype=np.float64), root_length)
     durations = k * lengths * np.append(per_rot, per_root) / 2.0
-    dur_max = min(max(float(np.max(durations)), MIN_DURATION), MAX_DURATION)
-    return TransitionTiming(start, end, q_e, durations, dur_max)
+    dur_max = min(max(float(durations.max()), MIN_DURATION), MAX_DURATION)
+    return TransitionTiming(start, end, durations, dur_max)
 
 
 def _root_perimeter(start: Junction, end: Junction) -> float:

@@ -136,6 +136,10 @@ class Body:
         sk = self.library.skeleton
         self.rest_rotations = np.asarray(sk.rest_rotations, dtype=np.float64)
         self.rest_root = np.asarray(sk.rest_translations[sk.root], dtype=np.float64)
+        j = self.rest_rotations.shape[0]
+        # the end of every transition to rest (one object: its corner of eq. 5 is kept)
+        self.rest_junction = Junction(self.rest_rotations, np.zeros((j, 3)), self.rest_root,
+                                      np.zeros(3))
         self._start_list: list[float] = []
         self._start_array = np.zeros(0)
         self.cache = PoseCache()  # entries, end poses and clock profiles (poses.py)
@@ -262,9 +266,7 @@ class Body:
         sk = self.library.skeleton
         k = self.library.transition_rate
         if target is None:
-            j = self.rest_rotations.shape[0]
-            end = Junction(self.rest_rotations, np.zeros((j, 3)), self.rest_root, np.zeros(3))
-            return time_transition(start, end, sk.limb_lengths, k)
+            return time_transition(start, self.rest_junction, sk.limb_lengths, k)
         te = ts
         entry = self._entry(target, te)
         timing = time_transition(start, entry, sk.limb_lengths, k)
