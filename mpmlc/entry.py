@@ -7,18 +7,27 @@ when nothing waits for the normal exit: no atexit callback (a temporary folder's
 cleanup, a worker pool), no thread but the main one. Otherwise, and for anything but
 an exit status, it exits as usual. In-process callers (the tests' click runner) call
 `mpmlc.cli.main` and never come here.
+
+The cyclic garbage collector runs less often in this process (like mypy's build): the
+timeline's objects live until the run ends, and with the default threshold (a young
+collection every 700 allocations) a 10-minute `simulate` spent 14 ms of its 0.7 s
+traversing them; every collection still happens, 70 times less often.
 """
 
 from __future__ import annotations
 
 import atexit
+import gc
 import os
 import sys
 import threading
 from typing import NoReturn
 
+GC_YOUNG_THRESHOLD = 50_000  # allocations between young collections (Python's: 700)
+
 
 def run() -> NoReturn:
+    gc.set_threshold(GC_YOUNG_THRESHOLD, *gc.get_threshold()[1:])
     from mpmlc.cli import main
 
     try:

@@ -55,3 +55,21 @@ def test_the_quick_exit_waits_for_atexit_callbacks_and_threads() -> None:
             "from mpmlc.entry import run\nrun()\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0 and done.stdout.splitlines()[-1] == "cleaned up"
+
+
+def test_the_process_collects_cyclic_garbage_less_often_but_still() -> None:
+    """The CLI process raises the young generation's threshold (entry.GC_YOUNG_THRESHOLD):
+    the collector stays on, and a cycle left behind is freed once enough is allocated."""
+    code = ("import gc, sys, weakref\n"
+            "import mpmlc.cli\n"
+            "class Node:\n    pass\n"
+            "def work():\n"
+            "    a = Node(); a.me = a; ref = weakref.ref(a); del a\n"
+            "    for _ in range(200_000):\n        b = Node(); b.me = b\n"
+            "    print(gc.isenabled(), gc.get_threshold()[0], ref() is None)\n"
+            "    sys.exit(0)\n"
+            "mpmlc.cli.main = work\n"
+            "from mpmlc.entry import run\nrun()\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "50000", "True"]
