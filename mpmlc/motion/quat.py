@@ -80,14 +80,16 @@ def multiply(a: ArrayLike, b: ArrayLike) -> Array:
     return out
 
 
+_CONJUGATE = np.array([-1.0, -1.0, -1.0, 1.0])
+
+
 def inverse(q: ArrayLike) -> Array:
     """Inverse of unit quaternions (the conjugate), ``(..., 4)``.
 
     >>> inverse([0.0, 0.0, 0.6, 0.8]).tolist()
     [-0.0, -0.0, -0.6, 0.8]
     """
-    q = _f(q)
-    result: Array = q * np.array([-1.0, -1.0, -1.0, 1.0])
+    result: Array = _f(q) * _CONJUGATE
     return result
 
 

@@ -196,9 +196,11 @@ def time_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: 
     b2, side2 = end.tail_corner
     sides = quat.angle_between(np.stack([q_s, b1, q_e]), np.stack([b1, b2, q_s]))  # >= +0
     per_rot = ((sides[0] + sides[1]) + side2) + sides[2]  # 0 + a side is that side
-    per_root = _root_perimeter(start, end)
-    lengths = np.append(np.asarray(limb_lengths, dtype=np.float64), root_length)
-    durations = k * lengths * np.append(per_rot, per_root) / 2.0
+    # dur_i = k l_i P_i / 2: the rotations' in one call, the root's in floats (the same
+    # operations in the same order)
+    rot = k * np.asarray(limb_lengths, dtype=np.float64) * per_rot / 2.0
+    root = k * root_length * _root_perimeter(start, end) / 2.0
+    durations = np.append(rot, root)
     dur_max = min(max(float(durations.max()), MIN_DURATION), MAX_DURATION)
     return TransitionTiming(start, end, durations, dur_max)
 
@@ -207,10 +209,8 @@ def _root_perimeter(start: Junction, end: Junction) -> float:
     """The root's closed control polygon with ``T = 1 s`` (`hermite_controls_points`), in
     Python floats: three numbers a corner, the operations of the array form in its order
     (``np.linalg.norm`` sums the squares left to right), so the same bits."""
-    p0 = [float(x) for x in start.translation]
-    v0 = [float(x) for x in start.velocity]
-    p1 = [float(x) for x in end.translation]
-    v1 = [float(x) for x in end.velocity]
+    p0, v0, p1, v1 = (np.asarray(x, dtype=np.float64).tolist() for x in
+                      (start.translation, start.velocity, end.translation, end.velocity))
     b = [p0, [p + v * (1.0 / 3.0) for p, v in zip(p0, v0)],
          [p - v * (1.0 / 3.0) for p, v in zip(p1, v1)], p1]
     total = 0.0
