@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mpmlc.motion import quat
+from mpmlc.motion.timewarp import PHASE_EPS
 
 if TYPE_CHECKING:
     from mpmlc.motion.blend import _Stacked
@@ -28,7 +29,6 @@ if TYPE_CHECKING:
 Array = NDArray[np.float64]
 
 MAX_QUERIES = 8  # above, the array form's calls are shared by enough numbers to pay
-_PHASE_EPS = 1e-12  # timewarp._PHASE_EPS
 
 
 class KeyTable:
@@ -58,7 +58,7 @@ def local_times(tn: list[float], rows: list[list[float]]) -> list[list[float]]:
     out = []
     for t in tn:
         x = t * n
-        m = min(max(math.floor(x + _PHASE_EPS), 0), n - 1)
+        m = min(max(math.floor(x + PHASE_EPS), 0), n - 1)
         f = min(max(x - m, 0.0), 1.0)
         out.append([r[m] + f * (r[m + 1] - r[m]) for r in rows])
     return out

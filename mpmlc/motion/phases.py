@@ -10,12 +10,13 @@ In a vital hold phase time jumps to its end at once.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpmlc.motion.timewarp import phase_of
+from mpmlc.motion.timewarp import PHASE_EPS, phase_of
 
 Array = NDArray[np.float64]
 
@@ -48,11 +49,17 @@ def plan_interruption(tn: float, vital: ArrayLike, hold: ArrayLike) -> Interrupt
     >>> plan_interruption(0.7, v, h).start_tn
     0.7
     """
-    vital_a = np.asarray(vital, dtype=bool).reshape(-1)
-    hold_a = np.asarray(hold, dtype=bool).reshape(-1)
-    n = vital_a.shape[0]
-    tn = float(np.clip(tn, 0.0, 1.0))
-    m = int(phase_of(np.array([tn]), n)[0])
+    vital_a = np.asarray(vital, dtype=bool).reshape(-1).tolist()
+    hold_a = np.asarray(hold, dtype=bool).reshape(-1).tolist()
+    n = len(vital_a)
+    tn = float(tn)
+    if math.isnan(tn):  # np.clip and phase_of's own handling (none is expected)
+        m = int(phase_of(np.array([tn]), n)[0])
+    else:
+        # np.clip's max then min (a -0.0 stays -0.0, as there), then phase_of in floats
+        tn = tn if tn >= 0.0 else 0.0
+        tn = tn if tn <= 1.0 else 1.0
+        m = min(max(math.floor(tn * n + PHASE_EPS), 0), n - 1)
     if m == 0 or m >= n - 1 or not vital_a[m]:
         return InterruptionPlan(request_tn=tn, start_tn=tn)
     skipped: list[int] = []

@@ -15,7 +15,7 @@ Array = NDArray[np.float64]
 
 # floor(t_n n) is taken with this slack so that t_n = (m+1)/n computed in floating point
 # counts as the start of phase m+1, not as the end of phase m.
-_PHASE_EPS = 1e-12
+PHASE_EPS = 1e-12
 
 
 def blended_boundaries(weights: ArrayLike, boundaries: ArrayLike) -> Array:
@@ -40,7 +40,7 @@ def phase_of(tn: ArrayLike, n: int) -> NDArray[np.intp]:
     [0, 1, 1, 2, 2]
     """
     x = np.asarray(tn, dtype=np.float64) * n
-    result: NDArray[np.intp] = np.clip(np.floor(x + _PHASE_EPS), 0, n - 1).astype(np.intp)
+    result: NDArray[np.intp] = np.clip(np.floor(x + PHASE_EPS), 0, n - 1).astype(np.intp)
     return result
 
 

@@ -57,7 +57,7 @@ from mpmlc.timeline.segments import (
     evaluate_segments,
 )
 from mpmlc.timeline.state import AdverbSpec, StateStore
-from mpmlc.timeline.types import Segment, TraceEvent
+from mpmlc.timeline.types import Segment, TraceEvent, new_trace_event
 
 
 @dataclass(eq=False)
@@ -201,8 +201,8 @@ class Body:
 
     # -- helpers ------------------------------------------------------------------------
     def _trace(self, t: float, event: str, req: GestureRequest | None, **detail: Any) -> None:
-        self.listener.trace(TraceEvent(t, self.name, event, req.task if req else None,
-                                       req.label if req else None, detail))
+        self.listener.trace(new_trace_event(t, self.name, event, req.task if req else None,
+                                            req.label if req else None, detail))
 
     def _end_request(self, req: GestureRequest | None, t: float, interrupted: bool) -> None:
         if req is None or req.ended:

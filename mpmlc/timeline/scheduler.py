@@ -57,7 +57,7 @@ from mpmlc.timeline.body import Body, GestureRequest, Listener
 from mpmlc.timeline.runs import NEVER, ActionKey, ActionRun, TaskRun
 from mpmlc.timeline.state import StateStore
 from mpmlc.timeline.sync import ref_time, waits
-from mpmlc.timeline.types import Caption, Spoken, TraceEvent
+from mpmlc.timeline.types import Caption, Spoken, TraceEvent, new_trace_event
 from mpmlc.timeline.verbs import finish, skip_cut, start_action
 
 STORM_LIMIT = 1000
@@ -117,7 +117,7 @@ class Scheduler:
 
     def trace(self, t: float, entity: str, event: str, task: str | None = None,
               action: str | None = None, **detail: Any) -> None:
-        self.events.append(TraceEvent(t, entity, event, task, action, detail))
+        self.events.append(new_trace_event(t, entity, event, task, action, detail))
 
     # -- main loop ------------------------------------------------------------------------
     def run(self, events: tuple[tuple[str, float], ...]) -> float:

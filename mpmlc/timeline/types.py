@@ -204,6 +204,21 @@ class TraceEvent:
                 "action": self.action, "event": self.event, **self.detail}
 
 
+_new = object.__new__
+
+
+def new_trace_event(time: float, entity: str, event: str, task: str | None,
+                    action: str | None, detail: dict[str, Any]) -> TraceEvent:
+    """`TraceEvent(...)` with every field, without the frozen dataclass's `__init__`
+    (its six object.__setattr__ calls cost three times filling the `__dict__`; a
+    10-minute timeline makes 4,934 events). Equal to the ordinary one (test_types)."""
+    e = _new(TraceEvent)
+    d = e.__dict__
+    d["time"], d["entity"], d["event"] = time, entity, event
+    d["task"], d["action"], d["detail"] = task, action, detail
+    return e
+
+
 @dataclass(frozen=True)
 class Caption:
     start: float

@@ -323,3 +323,21 @@ def test_close_aligned_beats_are_deterministic_c1_and_agree_with_the_poses() -> 
             assert seg.tn(np.array([e.time - 1e-9]))[0] < e.detail["index"] / n
         checked += 1
     assert checked >= 6
+
+
+def test_new_trace_event_fills_every_field_in_order() -> None:
+    """new_trace_event skips TraceEvent's frozen __init__: it names exactly the
+    dataclass's fields, and its result equals the ordinary one (and stays frozen)."""
+    import dataclasses
+    import inspect
+
+    from mpmlc.timeline.types import TraceEvent, new_trace_event
+
+    ordinary = TraceEvent(1.5, "yuki", "phase", "talk", "g1", {"phase": "stroke", "index": 2})
+    names = [f.name for f in dataclasses.fields(TraceEvent)]
+    assert list(inspect.signature(new_trace_event).parameters) == names
+    fast = new_trace_event(*(getattr(ordinary, n) for n in names))
+    assert fast == ordinary and type(fast) is TraceEvent and fast.__dict__ == ordinary.__dict__
+    assert fast.to_json() == ordinary.to_json()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.time = 2.0  # type: ignore[misc]
