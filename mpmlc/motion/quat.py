@@ -26,10 +26,10 @@ def _f(x: ArrayLike) -> Array:
 def _dot4(a: Array, b: Array) -> Array:
     """``np.sum(a * b, axis=-1, keepdims=True)`` bit for bit (the same additions in the
     same order), without numpy's slow reduction over an axis of length 4."""
-    d = a[..., 0:1] * b[..., 0:1]
-    d += a[..., 1:2] * b[..., 1:2]
-    d += a[..., 2:3] * b[..., 2:3]
-    d += a[..., 3:4] * b[..., 3:4]
+    p = a * b  # the four products in one call, then added one after the other
+    d = p[..., 0:1] + p[..., 1:2]
+    d += p[..., 2:3]
+    d += p[..., 3:4]
     return d
 
 
