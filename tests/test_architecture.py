@@ -28,7 +28,7 @@ def test_motion_imports_numpy_and_itself_only() -> None:
         for name in _imports(path):
             top = name.split(".")[0]
             assert top in {"numpy", "mpmlc", "__future__", "dataclasses", "typing",
-                           "collections", "math", "functools", "itertools"}, (path, name)
+                           "collections", "math", "functools", "itertools", "bisect"}, (path, name)
             if top == "mpmlc":
                 assert name.startswith("mpmlc.motion"), (path, name)
 

@@ -115,8 +115,9 @@ class Clock:
     # -- integration ------------------------------------------------------------------
     def _truncate(self, t: float) -> None:
         """Keep the knots at or before `t` (and the crossings they imply)."""
-        keep = int(np.searchsorted(np.asarray(self.times), t, side="right"))
-        keep = max(keep, 1)
+        # the knots' times never decrease: bisect_right is searchsorted(side="right"),
+        # without making an array of the list (hundreds of knots during a ramp)
+        keep = max(bisect.bisect_right(self.times, t), 1)
         del self.times[keep:], self.tns[keep:], self.phases[keep:]
         last = self.times[-1]
         self.crossings = {b: c for b, c in self.crossings.items() if c <= last}
