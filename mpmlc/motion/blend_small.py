@@ -33,10 +33,11 @@ MAX_QUERIES = 8  # above, the array form's calls are shared by enough numbers to
 
 class KeyTable:
     """Each key segment of stacked footage ``(N, J, 4)``, for the slerp at any fraction:
-    ``pairs (N - 1, J, 11)`` holds the two keys (8 numbers), the angle between them,
-    ``1 / sin`` of it and that times the hemisphere sign (``quat._slerp_small``'s ``d``,
-    ``theta``, ``inv`` and ``sign``, computed once); ``near (N - 1,)`` the segments with
-    a joint whose keys are nearly equal (``sin theta < 1e-6``: a normalised lerp)."""
+    ``pairs (N - 1, J, 13)`` holds the two keys (8 numbers), the angle between them,
+    ``1 / sin`` of it, that times the hemisphere sign, the sign, and 1.0 where the keys
+    are nearly equal (``sin theta < 1e-6``: a normalised lerp), else 0.0
+    (``quat._slerp_small``'s ``theta``, ``inv``, ``sign`` and ``near``, computed once);
+    ``near (N - 1,)`` the segments with such a joint."""
 
     def __init__(self, keys: Array) -> None:
         a, b = keys[:-1], keys[1:]
@@ -46,9 +47,9 @@ class KeyTable:
         sin_theta = np.sqrt(1.0 - d * d)
         near = sin_theta < 1e-6
         inv = 1.0 / np.where(near, 1.0, sin_theta)
-        self.pairs = np.concatenate([a, b, np.arccos(d), inv, inv * sign], axis=-1)
-        self.near_mask: np.ndarray = near  # (N - 1, J, 1)
-        self.sign: np.ndarray = sign
+        # one gather a query: the keys, the constants, the sign, and 1.0 where near
+        self.pairs = np.concatenate([a, b, np.arccos(d), inv, inv * sign, sign,
+                                     near.astype(np.float64)], axis=-1)
         self.near: list[bool] = np.any(near, axis=(1, 2)).tolist()
 
 
@@ -93,14 +94,15 @@ def sample(stacked: _Stacked, used: list[int], tn: list[float],
     table = stacked.key_table
     rows = np.array(index, dtype=np.intp)
     u = np.array(fraction)[..., None, None]  # (Q, K', 1, 1)
-    g = table.pairs[rows]  # (Q, K', J, 11)
+    g = table.pairs[rows]  # (Q, K', J, 13)
     a, b = g[..., 0:4], g[..., 4:8]
-    theta, inv, inv_signed = g[..., 8:9], g[..., 9:10], g[..., 10:11]
+    theta, inv, inv_signed, sign = g[..., 8:9], g[..., 9:10], g[..., 10:11], g[..., 11:12]
     flat = [x for r in index for x in r]
     if any(table.near[x] for x in flat):
-        near = table.near_mask[rows]
-        wa = np.where(near, 1.0 - u, np.sin((1.0 - u) * theta) * inv)
-        wb = np.where(near, u * table.sign[rows], np.sin(u * theta) * inv_signed)
+        near = g[..., 12:13] == 1.0
+        rest = 1.0 - u
+        wa = np.where(near, rest, np.sin(rest * theta) * inv)
+        wb = np.where(near, u * sign, np.sin(u * theta) * inv_signed)
         out = wa * a + wb * b
         norm = np.sqrt(quat._dot4(out, out))
         out = out / norm  # shortest=True: an aligned lerp of unit keys is never zero
@@ -113,7 +115,7 @@ def sample(stacked: _Stacked, used: list[int], tn: list[float],
         at0 = u == 0.0
         out = np.where(at0, a, out)
         at1 = u == 1.0
-        out = np.where(at1, b * table.sign[rows], out)
+        out = np.where(at1, b * sign, out)
     uu = np.array(fraction)[..., None]
     tr = stacked.translations
     root = (1.0 - uu) * tr[rows] + uu * tr[rows + 1]

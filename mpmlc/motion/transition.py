@@ -107,19 +107,18 @@ def junction_from_poses(rotations: ArrayLike, translations: ArrayLike, h: float,
     q = r[c]
     inv = quat.inverse(q)
     # the two other poses relative to q in one call (the maps work per quaternion: the
-    # same bits as one call each); q relative to itself is 0
-    others = [k for k in range(3) if k != c]
-    rel_others = quat.log_map(quat.multiply(inv[None], r[others]))  # (2, J, 3)
-    rel = [np.zeros(rel_others.shape[1:])] * 3
-    rel[others[0]], rel[others[1]] = rel_others[0], rel_others[1]
+    # same bits as one call each); q relative to itself is 0, and its terms below are
+    # left out where that changes no bit (3 * +0 - x is 0.0 - x; -3 * +0 + x is x)
+    others = (slice(1, 3), slice(0, 3, 2), slice(0, 2))[c]  # forward, central, backward
+    rel = quat.log_map(quat.multiply(inv[None], r[others]))  # (2, J, 3)
     if c == 1:
-        w = (rel[2] - rel[0]) / (2.0 * h)
+        w = (rel[1] - rel[0]) / (2.0 * h)
         v = (p[2] - p[0]) / (2.0 * h)
     elif c == 2:
-        w = (3.0 * rel[2] - 4.0 * rel[1] + rel[0]) / (2.0 * h)
+        w = (0.0 - 4.0 * rel[1] + rel[0]) / (2.0 * h)
         v = (3.0 * p[2] - 4.0 * p[1] + p[0]) / (2.0 * h)
     else:
-        w = (-3.0 * rel[0] + 4.0 * rel[1] - rel[2]) / (2.0 * h)
+        w = (4.0 * rel[0] - rel[1]) / (2.0 * h)
         v = (-3.0 * p[0] + 4.0 * p[1] - p[2]) / (2.0 * h)
     return Junction(rotations=q.copy(), angular_velocity=w, translation=p[c].copy(), velocity=v)
 

@@ -230,21 +230,22 @@ class Body:
         self.current.end = t
 
     def _junction_backward(self, t: float) -> Junction:
-        times = np.array([t - 2 * H, t - H, t])
+        ts = [t - 2 * H, t - H, t]
+        times = np.array(ts)
         cur = self.current
-        if isinstance(cur, _Gesture) and cur.start <= times[0]:
+        if isinstance(cur, _Gesture) and cur.start <= ts[0]:
             # inside the gesture that plays: its blend, as `evaluate` would call it (the
             # same inputs, the same bits), without the segments around it; while the
             # bound states hold, the three weight rows are one (from the body's cache)
             req = cur.request
             curves = self.state.curves()
-            if all(curves[p].holds(float(times[0]), t) for p in req.adverbs.parameters):
+            if all(curves[p].holds(ts[0], t) for p in req.adverbs.parameters):
                 w = self.cache.weights(req.motion, req.adverbs.values_at(t, curves))
                 w = np.repeat(w, 3, axis=0)
             else:
                 w = req.motion.weights(req.adverbs.values(times, curves))
             rot, root = evaluate_blend(req.motion.tracks, req.motion.boundaries, w,
-                                       np.array([cur.clock.tn_one(x) for x in times.tolist()]))
+                                       np.array([cur.clock.tn_one(x) for x in ts]))
         else:
             rot, root = self.evaluate(times)
         return junction_from_poses(rot, root, H, "backward")

@@ -118,7 +118,7 @@ class AdverbSpec:
     def _hi(self) -> list[float]:
         return [float(x) for x in self.hi]
 
-    @property
+    @cached_property
     def parameters(self) -> frozenset[str]:
         return frozenset(p for _, p, _ in self.bound)
 
