@@ -97,13 +97,15 @@ def bezier_rotations_at(q0: ArrayLike, q1: ArrayLike, q2: ArrayLike, q3: ArrayLi
     """
     qs = [np.asarray(q, dtype=np.float64) for q in (q0, q1, q2, q3)]
     ss = np.asarray(s, dtype=np.float64)
-
-    def sl(a: Array, b: Array) -> Array:
-        return quat.slerp(a, b, ss, shortest=shortest)
-
-    a, b, c = sl(qs[0], qs[1]), sl(qs[1], qs[2]), sl(qs[2], qs[3])
-    d, e = sl(a, b), sl(b, c)
-    return sl(d, e)
+    lead = np.broadcast_shapes(ss.shape, *(q.shape[:-1] for q in qs))
+    p0, p1, p2, p3 = (np.broadcast_to(q, (*lead, 4)) for q in qs)
+    ss = np.broadcast_to(ss, lead)
+    # de Casteljau, each level's slerps in one call (slerp is per element: the bits of
+    # one call a slerp, in a third of the calls)
+    abc = quat.slerp(np.stack([p0, p1, p2]), np.stack([p1, p2, p3]), ss[None],
+                     shortest=shortest)
+    de = quat.slerp(abc[:2], abc[1:], ss[None], shortest=shortest)
+    return quat.slerp(de[0], de[1], ss, shortest=shortest)
 
 
 def hermite_controls_points(p0: ArrayLike, v0: ArrayLike, p1: ArrayLike, v1: ArrayLike,

@@ -300,17 +300,25 @@ def plan_all(timings: Sequence[TransitionTiming]) -> list[TransitionPlan]:
     return [t.plan for t in timings]
 
 
-def _on_part(line: Array, played: NDArray[np.bool_], controls: Array, owner: NDArray[np.intp],
-             s: Array) -> Array:
-    """``line (Q, J, 4)`` with the Bezier of ``controls (P, 4, J, 4)`` (query ``q``'s are
-    ``controls[owner[q]]``) at ``s (Q, J)`` where ``played (Q, J)``."""
-    q_idx, j_idx = np.nonzero(played)
-    out = line.copy()
-    if q_idx.size:
-        c = controls[owner[q_idx], :, j_idx]  # (E, 4, 4)
-        out[q_idx, j_idx] = bezier_rotations_at(c[:, 0], c[:, 1], c[:, 2], c[:, 3],
-                                                s[q_idx, j_idx], shortest=False)
-    return out
+def _on_parts(line: Array, parts: Sequence[tuple[NDArray[np.bool_], Array, Array]],
+              owner: NDArray[np.intp]) -> list[Array]:
+    """For each part ``(played (Q, J), controls (P, 4, J, 4), s (Q, J))``: ``line (Q, J,
+    4)`` with the Bezier of the part's controls (query ``q``'s are ``controls[owner[q]]``)
+    at ``s`` where ``played``. Every part's Beziers in one call (per element: the bits
+    of one call a part)."""
+    where = [np.nonzero(played) for played, _, _ in parts]
+    counts = [q_idx.size for q_idx, _ in where]
+    outs = [line.copy() for _ in parts]
+    if sum(counts):
+        c = np.concatenate([controls[owner[q_idx], :, j_idx]  # (E, 4, 4)
+                            for (q_idx, j_idx), (_, controls, _) in zip(where, parts)])
+        at = np.concatenate([s[q_idx, j_idx] for (q_idx, j_idx), (_, _, s) in zip(where, parts)])
+        values = bezier_rotations_at(c[:, 0], c[:, 1], c[:, 2], c[:, 3], at, shortest=False)
+        first = 0
+        for out, (q_idx, j_idx), count in zip(outs, where, counts):
+            out[q_idx, j_idx] = values[first:first + count]
+            first += count
+    return outs
 
 
 def evaluate_transition(plan: TransitionPlan, t: ArrayLike) -> tuple[Array, Array]:
@@ -364,8 +372,7 @@ def evaluate_transitions(plans: Sequence[TransitionPlan], owner: ArrayLike,
     # (C_S and C_E nearly opposite).
     # Each Bezier is evaluated only where it is played (a DOF's head for u < f0, its tail
     # for u > 1 - f1; most DOFs have short ones), not over every frame and joint.
-    tr0 = _on_part(line, uq < f0, head_r, owner, s0)
-    tr1 = _on_part(line, uq > 1.0 - f1, tail_r, owner, s1)
+    tr0, tr1 = _on_parts(line, [(uq < f0, head_r, s0), (uq > 1.0 - f1, tail_r, s1)], owner)
     rot = quat.slerp(tr0, tr1, np.broadcast_to(uq, s0.shape), shortest=False)
 
     # root translation, (Q, 3)
