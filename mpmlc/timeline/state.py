@@ -39,6 +39,7 @@ class StateStore:
         # the curves are immutable: one object per curve until a ramp changes it (the
         # timeline asks for snapshots at every junction and clock chunk)
         self._curves: dict[str, StateCurve] = {}
+        self._snapshot: dict[str, StateCurve] | None = None  # `curves()` until a ramp
         self._specs: dict[tuple[int, tuple[tuple[str, float], ...]],
                           tuple[MotionData, AdverbSpec]] = {}
 
@@ -61,8 +62,11 @@ class StateStore:
         return c
 
     def curves(self) -> dict[str, StateCurve]:
-        """A frozen snapshot of every curve, in declaration order."""
-        return {name: self.curve(name) for name in self._ramps}
+        """A frozen snapshot of every curve, in declaration order: one dict until a ramp
+        (asked for at every junction, entry and gesture start; nobody changes it)."""
+        if self._snapshot is None:
+            self._snapshot = {name: self.curve(name) for name in self._ramps}
+        return self._snapshot
 
     def value(self, name: str, t: float) -> float:
         return self.curve(name).value_at(t)
@@ -79,6 +83,7 @@ class StateStore:
         start = self.value(name, t)
         self._ramps[name].append((t, t + max(seconds, 0.0), start, to))
         self._curves.pop(name, None)
+        self._snapshot = None
         return start, to
 
 

@@ -47,7 +47,8 @@ def test_broadcast_controls_and_parameters() -> None:
     want = _one_call_each(qs, s, True)
     assert got.shape == (3, 4) and got.tobytes() == want.tobytes()
     one = bezier_rotations_at(*qs, 0.25)
-    assert one.shape == (4,) and one.tobytes() == _one_call_each(qs, np.float64(0.25), True).tobytes()
+    want_one = _one_call_each(qs, np.float64(0.25), True)
+    assert one.shape == (4,) and one.tobytes() == want_one.tobytes()
 
 
 def test_the_reference_sees_a_changed_parameter() -> None:

@@ -341,3 +341,25 @@ def test_new_trace_event_fills_every_field_in_order() -> None:
     assert fast.to_json() == ordinary.to_json()
     with pytest.raises(dataclasses.FrozenInstanceError):
         fast.time = 2.0  # type: ignore[misc]
+
+
+def test_state_snapshots_stay_as_taken_and_a_ramp_makes_a_new_one() -> None:
+    """StateStore.curves() hands out one snapshot until a ramp: the snapshot taken before
+    a ramp still holds the curve without it; the next one has it."""
+    from mpmlc.diagnostics import Span
+    from mpmlc.front.model import Entity, StateParameter
+    from mpmlc.timeline.state import StateStore
+
+    span = Span("f")
+    entity = Entity("human", "yuki", span, state_parameters=(
+        StateParameter("arousal", "float", 0.0, 1.0, 0.3, (), span),
+        StateParameter("extraversion", "float", 0.0, 1.0, 0.5, (), span)))
+    store = StateStore(entity)
+    before = store.curves()
+    assert store.curves() is before and list(before) == ["arousal", "extraversion"]
+    store.ramp("arousal", 1.0, 0.9, 2.0)
+    after = store.curves()
+    assert after is not before and before["arousal"].ramps == ()
+    assert after["arousal"].ramps == ((1.0, 3.0, 0.3, 0.9),)
+    assert after["extraversion"] is before["extraversion"]  # unchanged curves are shared
+    assert store.curves() is after
