@@ -131,6 +131,9 @@ class Body:
     limit: float
     pieces: list[_Piece] = field(default_factory=list)
     _outbox: list[Callable[[], None]] = field(default_factory=list)
+    # entries, end poses and clock profiles (poses.py): functions of the motion and the
+    # adverb values only, so the bodies that play one library share one
+    cache: PoseCache = field(default_factory=PoseCache)
 
     def __post_init__(self) -> None:
         sk = self.library.skeleton
@@ -142,7 +145,6 @@ class Body:
                                       np.zeros(3))
         self._start_list: list[float] = []
         self._start_array = np.zeros(0)
-        self.cache = PoseCache()  # entries, end poses and clock profiles (poses.py)
         self.pieces.append(_Rest(0.0, self.rest_rotations, self.rest_root))
 
     # -- evaluation ---------------------------------------------------------------------

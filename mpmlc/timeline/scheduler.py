@@ -54,6 +54,7 @@ from mpmlc.library.types import Library
 from mpmlc.speech.synth import Speech
 from mpmlc.timeline.align import check_alignments, hint, lead_time, note_sync, realign
 from mpmlc.timeline.body import Body, GestureRequest, Listener
+from mpmlc.timeline.poses import PoseCache
 from mpmlc.timeline.runs import NEVER, ActionKey, ActionRun, TaskRun
 from mpmlc.timeline.state import StateStore
 from mpmlc.timeline.sync import ref_time, waits
@@ -99,12 +100,14 @@ class Scheduler:
         self.stores = {e.name: StateStore(e) for e in document.entities}
         self.bodies: dict[str, Body] = {}
         listener = Listener(self._gesture_ended, self._phase_started, self.events.append)
+        caches: dict[int, tuple[Library, PoseCache]] = {}  # one per library played
         for e in document.entities:
             # by entity name: the library retargeted onto the entity's own model
             library = libraries.get(e.name, libraries.get(e.library_path))
             if e.animated and e.library_path is not None and library is not None:
+                _, cache = caches.setdefault(id(library), (library, PoseCache()))
                 self.bodies[e.name] = Body(e.name, library, self.stores[e.name],
-                                           listener, max_duration + 1.0)
+                                           listener, max_duration + 1.0, cache=cache)
         self.tasks_by_perception: dict[str, list[Task]] = {}
         for task in document.tasks:
             for p in task.start_on:

@@ -363,3 +363,22 @@ def test_state_snapshots_stay_as_taken_and_a_ramp_makes_a_new_one() -> None:
     assert after["arousal"].ramps == ((1.0, 3.0, 0.3, 0.9),)
     assert after["extraversion"] is before["extraversion"]  # unchanged curves are shared
     assert store.curves() is after
+
+
+def test_bodies_of_one_library_share_their_pose_cache() -> None:
+    """Entries, end poses and weights are functions of the motion and the adverb values:
+    the two agents of one library share one PoseCache (what one computed, the other
+    finds), and an agent's events are those it has alone."""
+    from mpmlc.timeline.scheduler import Scheduler
+
+    tasks = [task("a", act('yuki.gesture("hello")'), act('yuki.gesture("beat", 8)'))]
+    doc = document([agent("yuki"), agent("ken")],
+                   [*tasks, task("b", act('ken.gesture("hello")'))], ("a", "b"))
+    s = Scheduler(doc, {LIB: SYNTH}, 60.0, Sink())
+    assert s.bodies["yuki"].cache is s.bodies["ken"].cache
+    both, _ = build(doc)
+    alone, _ = build(document([agent("yuki")], tasks, ("a",)))
+    assert both is not None and alone is not None
+    mine = [e.to_json() for e in both.events if e.entity == "yuki"]
+    assert len(mine) > 5
+    assert mine == [e.to_json() for e in alone.events if e.entity == "yuki"]
