@@ -161,7 +161,7 @@ class Body:
         kt, kv = p.clock.arrays()
         return GestureSegment(p.start, end, p.request.motion, p.request.adverbs,
                               curves if curves is not None else self.state.curves(),
-                              kt.copy(), kv.copy(), p.request.label, p.request.task)
+                              kt, kv, p.request.label, p.request.task)
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The chain's pose at sorted `times` (the open piece extended as planned), by the

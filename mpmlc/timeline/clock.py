@@ -91,9 +91,14 @@ class Clock:
 
     # -- evaluation -------------------------------------------------------------------
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The knots as arrays, read-only (made anew after the knots change, so a
+        segment may keep them as they are)."""
         if self._arrays is None:
-            self._arrays = (np.asarray(self.times, dtype=np.float64),
-                            np.asarray(self.tns, dtype=np.float64))
+            kt = np.array(self.times, dtype=np.float64)
+            kv = np.array(self.tns, dtype=np.float64)
+            kt.setflags(write=False)
+            kv.setflags(write=False)
+            self._arrays = (kt, kv)
         return self._arrays
 
     def tn_one(self, t: float) -> float:

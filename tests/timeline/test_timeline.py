@@ -382,3 +382,23 @@ def test_bodies_of_one_library_share_their_pose_cache() -> None:
     mine = [e.to_json() for e in both.events if e.entity == "yuki"]
     assert len(mine) > 5
     assert mine == [e.to_json() for e in alone.events if e.entity == "yuki"]
+
+
+def test_gesture_segments_keep_read_only_knots_of_their_own() -> None:
+    """A segment keeps the clock's knot arrays without a copy: they are read-only, and a
+    clock that integrates again (a ramp restyles the gesture) makes new ones."""
+    from mpmlc.timeline.clock import Clock
+
+    tl = busy_timeline()
+    segments = [s for s in tl.tracks[0].segments if isinstance(s, GestureSegment)]
+    assert segments
+    for s in segments:
+        assert not s.knot_times.flags.writeable and not s.knot_tn.flags.writeable
+        with pytest.raises(ValueError):
+            s.knot_tn[0] = 0.5
+    clock = Clock(0.0, 3, 0.0, 0)
+    kt, kv = clock.arrays()
+    clock._knot(0.5, 0.2, 0)
+    clock._truncate(1.0)  # what every integration begins with: the arrays are made anew
+    assert clock.arrays()[0].tolist() == [0.0, 0.5]
+    assert kt.tolist() == [0.0] and kv.tolist() == [0.0]
