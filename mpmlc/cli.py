@@ -375,10 +375,9 @@ def simulate(file: Path, resource_dirs: tuple[Path, ...], event: tuple[tuple[str
 def _print_timeline(timeline: Any, report: Report, secrets: frozenset[str]) -> None:
     """A rich table on a terminal (long cells wrap); elsewhere one line per event, so
     that grep and files keep every event whole; tsv when asked."""
-    from mpmlc.diagnostics.core import mask_all
-    from mpmlc.timeline.table import COLUMNS, plain, timeline_rows, tsv
+    from mpmlc.timeline.table import COLUMNS, plain, trace_rows, tsv
 
-    rows = timeline_rows(mask_all(timeline.trace_json(), secrets))
+    rows = trace_rows(timeline, secrets)
     title = f"timeline: {timeline.duration:.2f} s"
     if report.format == "tsv":
         click.echo(tsv(rows), nl=False)

@@ -6,11 +6,16 @@ event must be one line, whole. Both come from `timeline_rows`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from mpmlc.timeline.types import Timeline
 
 COLUMNS = ("time", "entity", "task", "action", "event", "detail")
 _OWN = ("time", "entity", "task", "action", "event")
+_OWN_SET = frozenset(_OWN)
 
 
 def timeline_rows(trace: Iterable[dict[str, Any]]) -> list[tuple[str, ...]]:
@@ -21,11 +26,45 @@ def timeline_rows(trace: Iterable[dict[str, Any]]) -> list[tuple[str, ...]]:
     [('0.500', 'yuki', 't', '', 'start', 'priority=0, x=0.250')]
     """
     rows: list[tuple[str, ...]] = []
+    append = rows.append
+    own = _OWN_SET
     for row in trace:
-        detail = ", ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
-                           for k, v in row.items() if k not in _OWN)
-        rows.append((f"{row['time']:.3f}", str(row["entity"]), str(row["task"] or ""),
-                     str(row["action"] or ""), str(row["event"]), detail))
+        # a row of five keys that has the five own ones has no detail
+        detail = ", ".join([f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
+                            for k, v in row.items() if k not in own]) if len(row) > 5 else ""
+        append((f"{row['time']:.3f}", str(row["entity"]), str(row["task"] or ""),
+                str(row["action"] or ""), str(row["event"]), detail))
+    return rows
+
+
+def trace_rows(timeline: Timeline, secrets: Iterable[str]) -> list[tuple[str, ...]]:
+    """`timeline_rows` of the timeline's trace, masked (mpmlc/diagnostics/core.py).
+
+    With nothing to mask the rows come from the events themselves, without their dicts
+    (`TraceEvent.to_json`): the same cells, since the dict's first five values are the
+    event's own fields and the rest its detail in order, unless the detail holds one of
+    those five keys (then that event's dict is made).
+    """
+    from mpmlc.diagnostics.core import mask_all, ordered
+
+    if ordered(secrets):
+        return timeline_rows(mask_all(timeline.trace_json(), secrets))
+    rows: list[tuple[str, ...]] = []
+    append = rows.append
+    own = _OWN_SET
+    last, shown = math.nan, ""  # half the events have the time of the one before
+    for event in timeline.events:
+        more = event.detail
+        if more and not own.isdisjoint(more):
+            append(timeline_rows([event.to_json()])[0])
+            continue
+        detail = ", ".join([f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
+                            for k, v in more.items()]) if more else ""
+        t = event.time
+        if not (t == last and t > 0.0):  # (0.0 == -0.0, and they print apart)
+            last, shown = t, f"{round(t, 6):.3f}"
+        append((shown, str(event.entity), str(event.task or ""), str(event.action or ""),
+                str(event.event), detail))
     return rows
 
 
@@ -42,9 +81,32 @@ def plain(rows: list[tuple[str, ...]], title: str) -> str:
     0.500  yuki    t             start  priority=0
     <BLANKLINE>
     """
-    # _one_line maps one character to one, so it can run on each whole line (5,000 calls
-    # for a 10-minute presentation instead of 30,000): the widths and the rstrip agree
     cells = [COLUMNS, *rows]
+    if not _six_cells(cells):
+        return _plain_lines(cells, title)
+    columns = list(zip(*cells))
+    widths = [max(map(len, column)) for column in columns[:-1]]
+    # one % format a line: %Ns and %-Ns pad to N characters as rjust and ljust do
+    line = "%{}s  %-{}s  %-{}s  %-{}s  %-{}s  %s".format(*widths)
+    if _any_break(map("".join, columns)):
+        # _one_line maps one character to one, so it can run on each whole line: the
+        # widths and the rstrip agree
+        lines = [_one_line(line % r).rstrip() for r in cells]
+    else:
+        lines = [(line % r).rstrip() for r in cells]
+    return "\n".join([title, *lines]) + "\n"
+
+
+def _any_break(texts: Iterable[str]) -> bool:
+    return any("\n" in t or "\t" in t or "\r" in t for t in texts)
+
+
+def _six_cells(cells: list[tuple[str, ...]]) -> bool:
+    return set(map(len, cells)) == {len(COLUMNS)}
+
+
+def _plain_lines(cells: list[tuple[str, ...]], title: str) -> str:
+    """`plain` cell by cell, for rows of another length than COLUMNS."""
     widths = [max(len(r[i]) for r in cells) for i in range(len(COLUMNS) - 1)]
     lines = [title]
     for r in cells:
@@ -59,4 +121,11 @@ def tsv(rows: list[tuple[str, ...]]) -> str:
     >>> tsv([("0.500", "yuki", "t", "", "start", "a\\tb")]).splitlines()[1]
     '0.500\\tyuki\\tt\\t\\tstart\\ta b'
     """
-    return "".join("\t".join(_one_line(c) for c in r) + "\n" for r in [COLUMNS, *rows])
+    cells = [COLUMNS, *rows]
+    text = "\n".join(map("\t".join, cells)) + "\n"
+    # no cell holds a tab or a line break (then _one_line changes nothing): as many tabs
+    # and line breaks as the joins made
+    if _six_cells(cells) and text.count("\t") == 5 * len(cells) and \
+            text.count("\n") == len(cells) and "\r" not in text:
+        return text
+    return "".join("\t".join(_one_line(c) for c in r) + "\n" for r in cells)
