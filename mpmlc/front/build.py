@@ -67,13 +67,12 @@ def textual_secrets(text: str) -> set[str]:
     >>> sorted(textual_secrets("<Property name='api_token' > a&amp;b</Propertyy>"))
     ['a&amp;b', 'a&b']
     """
-    from html import unescape
-
     found = set()
     for m in _PROPERTY_TEXT.finditer(text):
         if is_secret(m.group(2)):
             raw = m.group(3).strip()
-            if raw:
+            if raw:  # html (2 to 5 ms to import) only for a document that has a secret
+                from html import unescape
                 found |= {raw, _REFERENCE.sub(lambda r: unescape(r.group(0)), raw)}
     return found
 
@@ -104,6 +103,7 @@ class Builder(ActionBuilder):
     fixes: list[tuple[int, int, str]] = field(default_factory=list)  # raw typographic fixes
     secrets: set[str] = field(default_factory=set)
     _libraries: dict[Path, LibraryDecl | None] = field(default_factory=dict)
+    _resolved: dict[tuple[str, str], resolve.Resolution] = field(default_factory=dict)  # memo
     _entity_libraries: dict[str, LibraryDecl | None] = field(default_factory=dict)
     _shapes: dict[str, Any] = field(default_factory=dict)  # call text -> parsed shape
     # call values checked clean -> node and motion; the key is the text for a plain call
@@ -202,8 +202,7 @@ class Builder(ActionBuilder):
         name = element.get("name")
         value = (element.text or "").strip()
         span = self.locate.text_span(element)
-        secret = is_secret(name)
-        if secret:
+        if secret := is_secret(name):
             if value:
                 self.secrets.add(value)
                 self.sink.redact.add(value)
@@ -287,7 +286,7 @@ class Builder(ActionBuilder):
         return model, resolve.default_library(model, self.bundled), self.locate.element(element)
 
     def resolve(self, value: str, kind: str, span: Span) -> Path | None:
-        found = resolve.resolve(value, self.roots, kind)
+        found = resolve.resolve(value, self.roots, kind, self._resolved)
         if found.path is not None:
             return found.path
         what = "model" if kind == "model" else "motion library"

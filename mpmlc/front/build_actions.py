@@ -9,9 +9,9 @@ from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.front import checks
 from mpmlc.front.calls import call_on_line, parse_call, parse_sync
 from mpmlc.front.locate import Locator
-from mpmlc.front.model import Action, Call, new_action
+from mpmlc.front.model import Action, Call, SyncRef, new_action
 from mpmlc.front.nodes import ActionNode
-from mpmlc.front.source import fast_span
+from mpmlc.front.source import Tag, TextMap, fast_span
 from mpmlc.library.decl import LibraryDecl, MotionDecl
 
 
@@ -44,7 +44,7 @@ class ActionBuilder:
         content = self.locate.text(element)
         text = content.text if content is not None else (element.text or "")
         if tag is not None and content is not None and content.offsets is None \
-                and "\n" not in text and source.text.find("\n", tag.start, tag.end) < 0:
+                and "\n" not in text and source.on_one_line(tag.start, tag.end):
             # the common case, a one-line Action without references: every column is
             # the text's start column plus an index, with one line look-up for all
             file = source.file
@@ -85,17 +85,7 @@ class ActionBuilder:
         start = None
         value = element.get("start")
         if value is not None:
-            value_span = self.locate.attribute(element, "start")
-            if value_span.line == value_span.end_line and len(value) == (
-                    value_span.end_column - value_span.column):
-                file, line, column = value_span.file, value_span.line, value_span.column
-
-                def sync_span(a: int, b: int) -> Span:
-                    return fast_span(file, line, column + a, line, column + max(b, a + 1))
-            else:
-                def sync_span(a: int, b: int) -> Span:
-                    return self.locate.attribute(element, "start", a, b)
-            start = parse_sync(value, sync_span, self.sink)
+            start = self.start_ref(element, value, action_id, tag, content, on_line)
             if start is not None:
                 start = self.check_sync(start, task, ids, earlier, action_id)
         align = element.get("align")
@@ -115,6 +105,35 @@ class ActionBuilder:
                                 checks.did_you_mean(align, [p.name for p in motion.phases],
                                                     "phases"))
         return new_action(text.strip(), call, span, action_id, start, align, node)
+
+    def start_ref(self, element: Any, value: str, action_id: str | None, tag: Tag | None,
+                  content: TextMap | None, on_line: tuple[str, int, int] | None
+                  ) -> SyncRef | None:
+        """The start attribute's reference (parse_sync), its spans in the value's columns.
+        `on_line`: the start tag lies on that line, and the action's text from that
+        column at `content.base` (the tag's end)."""
+        if on_line is not None and tag is not None and content is not None:
+            # the usual tags, <Action id=".." start=".."> and <Action start="..">, are
+            # compared, not scanned: a tag equals the text its values make only when
+            # they are written as they read
+            head = f' id="{action_id}" start="' if action_id is not None else ' start="'
+            if tag.written(f'{head}{value}"'):
+                where = (tag.offset(len(head)), tag.offset(len(head) + len(value)))
+            else:
+                where = tag.attributes.get("start", (0, 0))
+            if where[1] - where[0] == len(value) > 0:  # as written: what the span gives
+                file, line, column = on_line
+                return parse_sync(value, None, self.sink,
+                                  (file, line, column - (content.base - where[0])))
+        value_span = self.locate.attribute(element, "start")
+        if value_span.line == value_span.end_line and len(value) == (
+                value_span.end_column - value_span.column):
+            on_value = (value_span.file, value_span.line, value_span.column)
+            return parse_sync(value, None, self.sink, on_value)
+
+        def sync_span(a: int, b: int) -> Span:
+            return self.locate.attribute(element, "start", a, b)
+        return parse_sync(value, sync_span, self.sink)
 
     def check_call(self, call: Call, names: checks.Names,
                    text: str | None) -> tuple[ActionNode | None, MotionDecl | None]:

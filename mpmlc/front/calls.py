@@ -14,7 +14,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from mpmlc.diagnostics import Code, Sink, Span, codes
-from mpmlc.front.model import Argument, Call, SyncRef, Value, new_argument, new_call
+from mpmlc.front.model import (
+    Argument,
+    Call,
+    SyncRef,
+    Value,
+    new_argument,
+    new_call,
+    new_sync,
+)
 from mpmlc.front.source import fast_span
 from mpmlc.front.typography import DOUBLE_QUOTES, SINGLE_QUOTES, describe
 
@@ -359,8 +367,13 @@ _SYNC = re.compile(r"\s*([^\s:+-]+)\s*:\s*(start|end|w([0-9]+))\s*"
                    r"(?:([+-])\s*([0-9]+(?:\.[0-9]*)?|\.[0-9]+))?\s*$")
 
 
-def parse_sync(value: str, span_of: SpanOf, sink: Sink) -> SyncRef | None:
+def parse_sync(value: str, span_of: SpanOf | None, sink: Sink,
+               on_line: tuple[str, int, int] | None = None) -> SyncRef | None:
     """`ID:start`, `ID:end`, `ID:wN`, each with an optional `+0.3` / `-0.2` offset.
+
+    `on_line` = (file, line, column): the value lies on that line from that column,
+    character for character; then `span_of` is not needed (the spans are that column
+    plus the indices, at least one character).
 
     >>> from mpmlc.diagnostics import Sink, Span
     >>> ref = parse_sync("s1:w4+0.3", lambda a, b: Span("f"), Sink())
@@ -368,6 +381,20 @@ def parse_sync(value: str, span_of: SpanOf, sink: Sink) -> SyncRef | None:
     ('s1', 'word', 4, 0.3)
     """
     m = _SYNC.match(value)
+    if m is not None and on_line is not None and not m.group(3):
+        # the common case, start or end: no diagnostic, one span
+        file, line, column = on_line
+        action_id, point, _, sign, number = m.groups()
+        a, b = m.span(1)
+        return new_sync(action_id, point, None,
+                        float(number) * (-1 if sign == "-" else 1) if number else 0.0,
+                        fast_span(file, line, column + a, line, column + b))
+    if on_line is not None:
+        file, line, column = on_line
+
+        def span_of(a: int, b: int) -> Span:
+            return fast_span(file, line, column + a, line, column + max(b, a + 1))
+    assert span_of is not None
     hint = "write ID:start, ID:end or ID:wN (word N of a speak), optionally +0.3 or -0.2"
     if not m:
         colon = value.find(":")
@@ -382,17 +409,20 @@ def parse_sync(value: str, span_of: SpanOf, sink: Sink) -> SyncRef | None:
                        "end or wN, then an optional offset", span_of(at, max(len(value), at + 1)),
                        hint)
         return None
-    point = "word" if m.group(3) else m.group(2)
-    digits = (m.group(3) or "").lstrip("0")
-    if len(digits) > 6:  # no speak has a million words (and int() refuses 4300+ digits)
-        sink.error(codes.BAD_SYNC_REFERENCE,
-                   f"word {digits[:12]}{'...' * (len(digits) > 12)} is beyond any "
-                   "speak", span_of(m.start(2), m.end(2)), hint)
-        return None
-    word = int(m.group(3)) if m.group(3) else None
-    if word == 0:
-        sink.error(codes.BAD_SYNC_REFERENCE,
-                   "words are counted from 1", span_of(m.start(2), m.end(2)), hint)
-        return None
-    offset = float(m.group(5)) * (-1 if m.group(4) == "-" else 1) if m.group(5) else 0.0
-    return SyncRef(m.group(1), point, word, offset, span_of(m.start(1), m.end(1)))
+    action_id, point, word_digits, sign, number = m.groups()
+    word = None
+    if word_digits:
+        point = "word"
+        digits = word_digits.lstrip("0")
+        if len(digits) > 6:  # no speak has a million words (and int() refuses 4300+ digits)
+            sink.error(codes.BAD_SYNC_REFERENCE,
+                       f"word {digits[:12]}{'...' * (len(digits) > 12)} is beyond any "
+                       "speak", span_of(m.start(2), m.end(2)), hint)
+            return None
+        word = int(word_digits)
+        if word == 0:
+            sink.error(codes.BAD_SYNC_REFERENCE,
+                       "words are counted from 1", span_of(m.start(2), m.end(2)), hint)
+            return None
+    offset = float(number) * (-1 if sign == "-" else 1) if number else 0.0
+    return new_sync(action_id, point, word, offset, span_of(m.start(1), m.end(1)))

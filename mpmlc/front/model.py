@@ -98,6 +98,16 @@ def new_call(receiver: str, verb: str, args: tuple[Argument, ...], span: Span,
     return call
 
 
+def new_sync(action_id: str, point: str, word: int | None, offset: float,
+             span: Span) -> SyncRef:
+    """`SyncRef(...)` with every field, without the frozen dataclass's `__init__`."""
+    ref = _new(SyncRef)
+    d = ref.__dict__
+    d["action_id"], d["point"], d["word"], d["offset"], d["span"] = (
+        action_id, point, word, offset, span)
+    return ref
+
+
 def new_action(text: str, call: Call | None, span: Span, id: str | None,
                start: SyncRef | None, align: str | None, node: ActionNode | None) -> Action:
     """`Action(...)` with every field, without the frozen dataclass's `__init__`."""

@@ -84,9 +84,9 @@ def check_model(entity: Entity, library: LibraryDecl | None, sink: Sink) -> None
         return
     if model is None or model.suffix.lower() not in (".glb", ".gltf"):
         return
-    names = gltf_joint_names(model)
-    if names is None:
-        return  # unreadable: the bake says exactly why (S254)
+    # every return before the bone map is silent, so the model's joints are read only
+    # when its file is not the library's skeleton (the bundled girl's is)
+    skeleton = None
     if library is not None:
         try:  # the library's own skeleton file, only inside its folder (as its loader)
             folder = library.path.parent.resolve()
@@ -97,6 +97,10 @@ def check_model(entity: Entity, library: LibraryDecl | None, sink: Sink) -> None
                 return
         except (OSError, RuntimeError):
             return
+    names = gltf_joint_names(model)
+    if names is None:
+        return  # unreadable: the bake says exactly why (S254)
+    if skeleton is not None:
         theirs = (_bvh_joint_names(skeleton) if skeleton.suffix.lower() == ".bvh"
                   else gltf_joint_names(skeleton))
         if theirs is not None and theirs == names:

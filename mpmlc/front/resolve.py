@@ -35,17 +35,24 @@ def _inside(path: Path, root: Path) -> bool:
         return False
 
 
-def _child(folder: Path, name: str, want_dir: bool) -> Path | None:
+Listings = dict[Path, "list[str] | None"]  # a folder's sorted entries, read once a lookup
+
+
+def _child(folder: Path, name: str, want_dir: bool, listings: Listings) -> Path | None:
     """The entry of `folder` whose name equals `name` ignoring case (exact first)."""
     exact = folder / name
     if (exact.is_dir() if want_dir else exact.is_file()):
         return exact
-    try:
-        entries = os.listdir(folder)
-    except OSError:
+    if folder not in listings:
+        try:
+            listings[folder] = sorted(os.listdir(folder))
+        except OSError:
+            listings[folder] = None
+    entries = listings[folder]
+    if entries is None:
         return None
     lower = name.lower()
-    for entry in sorted(entries):
+    for entry in entries:
         if entry.lower() == lower:
             candidate = folder / entry
             if (candidate.is_dir() if want_dir else candidate.is_file()):
@@ -62,29 +69,41 @@ def is_bare(value: str) -> bool:
     return "/" not in value and "\\" not in value and not Path(value).suffix
 
 
-def _bare(name: str, root: Path, kind: str) -> Path | None:
+def _bare(name: str, root: Path, kind: str, listings: Listings | None = None) -> Path | None:
+    listings = {} if listings is None else listings
     if kind == "model":
-        folder = _child(root, name, want_dir=True)
+        folder = _child(root, name, True, listings)
         if folder is not None:
             for suffix in MODEL_SUFFIXES:
-                found = _child(folder, name + suffix, want_dir=False)
+                found = _child(folder, name + suffix, False, listings)
                 if found is not None:
                     return found
         for suffix in MODEL_SUFFIXES:
-            found = _child(root, name + suffix, want_dir=False)
+            found = _child(root, name + suffix, False, listings)
             if found is not None:
                 return found
         return None
-    folder = _child(root, name, want_dir=True)
+    folder = _child(root, name, True, listings)
     if folder is not None:
-        found = _child(folder, "library.xml", want_dir=False)
+        found = _child(folder, "library.xml", False, listings)
         if found is not None:
             return found
-    return _child(root, name + ".xml", want_dir=False)
+    return _child(root, name + ".xml", False, listings)
 
 
-def resolve(value: str, roots: tuple[Path, ...], kind: str) -> Resolution:
-    """Find the file a `model` or `motions` resource names (see the module docstring)."""
+def resolve(value: str, roots: tuple[Path, ...], kind: str,
+            memo: dict[tuple[str, str], Resolution] | None = None) -> Resolution:
+    """Find the file a `model` or `motions` resource names (see the module docstring).
+    With `memo` (one document's: its entities share models and libraries), each value
+    and kind is looked up once."""
+    if memo is None:
+        return _resolve(value, roots, kind)
+    if (value, kind) not in memo:
+        memo[value, kind] = _resolve(value, roots, kind)
+    return memo[value, kind]
+
+
+def _resolve(value: str, roots: tuple[Path, ...], kind: str) -> Resolution:
     value = value.strip()
     if name_too_long(value) or (is_bare(value) and name_too_long(value + ".gltf")):
         return Resolution(None, too_long=True)

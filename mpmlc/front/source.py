@@ -21,6 +21,7 @@ _MARKUP = re.compile(
     r"|<([A-Za-z_][\w.:-]*)((?:\s+[^\s=/>]+\s*=\s*(?:\"[^\"]*\"|'[^']*'))*)\s*(/?)>",
     re.S)
 _ATTRIBUTE = re.compile(r"([^\s=/>]+)\s*=\s*(\"([^\"]*)\"|'([^']*)')")
+_ATTRIBUTE_RUN = re.compile(r"(\s+)([^\s=/>]+)(\s*=\s*)(?:\"([^\"]*)\"|'([^']*)')")
 _ENTITY = re.compile(r"&(#x[0-9A-Fa-f]+|#[0-9]+|lt|gt|amp|quot|apos);")
 _PREDEFINED = {"lt": "<", "gt": ">", "amp": "&", "quot": '"', "apos": "'"}
 
@@ -61,12 +62,45 @@ class Tag:
     def attributes(self) -> dict[str, tuple[int, int]]:
         """Attribute name -> (value start, value end) offsets in the document text."""
         if self._attributes is None:
-            found = {}
-            for a in _ATTRIBUTE.finditer(self._text):
-                group = 3 if a.group(3) is not None else 4
-                found[a.group(1)] = (self._base + a.start(group), self._base + a.end(group))
-            self._attributes = found
+            self._attributes = self._tiled() or self._scanned()
         return self._attributes
+
+    def _scanned(self) -> dict[str, tuple[int, int]]:
+        found = {}
+        for a in _ATTRIBUTE.finditer(self._text):
+            group = 3 if a.group(3) is not None else 4
+            found[a.group(1)] = (self._base + a.start(group), self._base + a.end(group))
+        return found
+
+    def _tiled(self) -> dict[str, tuple[int, int]] | None:
+        """`_scanned` from the lengths of findall's pieces (no match object per
+        attribute), when the attributes tile the text as _MARKUP matched them (white
+        space, name, =, quoted value; every tag's are); else None."""
+        found = {}
+        at = self._base
+        for space, name, equals, double, single in _ATTRIBUTE_RUN.findall(self._text):
+            value = double or single
+            at += len(space) + len(name) + len(equals) + 1
+            found[name] = (at, at + len(value))
+            at += len(value) + 1
+        if at - self._base != len(self._text) or not found:
+            return None
+        return found
+
+    def written(self, attributes: str) -> bool:
+        """Whether the tag's attributes are exactly `attributes` as written (from the
+        first white space after the name to the last quote): then each value's offset
+        is where `attributes` has it, without a scan.
+
+        >>> tag = Source("f", '<A id="a" start="b">').tags()[0]
+        >>> tag.written(' id="a" start="b"'), tag.written(' id="a"')
+        (True, False)
+        """
+        return self._text == attributes
+
+    def offset(self, index: int) -> int:
+        """The document offset of character `index` of the attributes' text."""
+        return self._base + index
 
     def name_start(self, attribute: str) -> int | None:
         """The offset of an attribute's name (for 'no such attribute' messages)."""
@@ -80,6 +114,7 @@ class Source:
     def __init__(self, file: str, text: str) -> None:
         self.file = file
         self.text = text
+        self._has_cr = "\r" in text  # CR LF or CR: both end a line (diagnostics.lines)
         if "\r" in text:
             self._starts = line_starts(text)
         else:  # the same starts from the line lengths, in a third of the time (6 MB: 50 ms)
@@ -94,6 +129,16 @@ class Source:
         """
         line = bisect_right(self._starts, offset)
         return line, offset - self._starts[line - 1] + 1
+
+    def on_one_line(self, start: int, end: int) -> bool:
+        """Whether text[start:end] holds no line end (LF, CR LF or a lone CR).
+
+        >>> [Source("f", t).on_one_line(0, 3) for t in ("a b", "a\nb", "a\rb")]
+        [True, False, False]
+        """
+        text = self.text
+        return text.find("\n", start, end) < 0 and not (
+            self._has_cr and text.find("\r", start, end) >= 0)
 
     def span(self, start: int, end: int | None = None) -> Span:
         """The span of text[start:end] (one character when end is None)."""

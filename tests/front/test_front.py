@@ -195,19 +195,29 @@ def test_directory_and_missing_file(tmp_path: Path) -> None:
 
 
 def test_fast_model_constructors_fill_every_field_in_order() -> None:
-    """new_argument/new_call/new_action skip the frozen dataclasses' __init__: they must
+    """new_argument/new_call/new_sync/new_action skip the frozen dataclasses' __init__: they must
     name exactly the dataclasses' fields, and their results must equal the ordinary ones."""
     import dataclasses
     import inspect
 
-    from mpmlc.front.model import Action, Argument, Call, new_action, new_argument, new_call
+    from mpmlc.front.model import (
+        Action,
+        Argument,
+        Call,
+        SyncRef,
+        new_action,
+        new_argument,
+        new_call,
+        new_sync,
+    )
 
     span = Span("f", 1, 2, 1, 5)
     argument = Argument(1.0, span, "volume")
     call = Call("yuki", "gesture", (argument,), span, span, span)
-    action = Action("t", call, span, "a1", None, "stroke")
+    ref = SyncRef("a0", "word", 3, -0.5, span)
+    action = Action("t", call, span, "a1", ref, "stroke")
     for cls, make, ordinary in ((Argument, new_argument, argument), (Call, new_call, call),
-                                (Action, new_action, action)):
+                                (SyncRef, new_sync, ref), (Action, new_action, action)):
         names = [f.name for f in dataclasses.fields(cls)]
         assert list(inspect.signature(make).parameters) == names
         fast = make(*(getattr(ordinary, n) for n in names))
