@@ -41,7 +41,8 @@ class ActionBuilder:
                ids: dict[str, tuple[Any, str]], earlier: dict[str, Action]) -> Action:
         source = self.locate.source
         tag = self.locate.tag(element)
-        content = self.locate.text(element)
+        # Locator.text without a second look-up of the tag
+        content = None if tag is None or tag.empty else TextMap.content(source.text, tag.end)
         text = content.text if content is not None else (element.text or "")
         if tag is not None and content is not None and content.offsets is None \
                 and "\n" not in text and source.on_one_line(tag.start, tag.end):
@@ -52,20 +53,9 @@ class ActionBuilder:
             name_column = column - (tag.end - tag.start) + 1
             span = fast_span(file, line, name_column, line, name_column + len(tag.name))
             on_line: tuple[str, int, int] | None = (file, line, column)
-
-            def span_of(start: int, end: int) -> Span:
-                return fast_span(file, line, column + start, line,
-                                 column + (end if end > start else start + 1))
         else:
             span = self.locate.element(element)
             on_line = None
-
-            def span_of(start: int, end: int) -> Span:
-                if content is None:
-                    return span
-                a = content.raw(start)
-                b = content.raw(end - 1) + 1 if end > start else a + 1
-                return source.span(a, max(b, a + 1))
 
         if on_line is not None and text in self._clean:
             # a text the plain path read before and found clean: the same call (made on
@@ -74,6 +64,19 @@ class ActionBuilder:
             call: Call | None = call_on_line(self._shapes[text], *on_line)
             node, motion = self._clean[text]  # a node holds no span: the same value
         else:
+            if on_line is not None:
+                file, line, column = on_line
+
+                def span_of(start: int, end: int) -> Span:
+                    return fast_span(file, line, column + start, line,
+                                     column + (end if end > start else start + 1))
+            else:
+                def span_of(start: int, end: int) -> Span:
+                    if content is None:
+                        return span
+                    a = content.raw(start)
+                    b = content.raw(end - 1) + 1 if end > start else a + 1
+                    return source.span(a, max(b, a + 1))
             parsed = parse_call(text, span_of, self.sink, self._shapes, on_line)
             if content is not None and parsed.fixes:
                 self.fixes.extend((content.raw(a), content.raw(b - 1) + 1, r)

@@ -316,10 +316,11 @@ def call_on_line(shape: Shape, file: str, line: int, column: int) -> Call:
     hot path of a large document; a shape's pieces are never empty, so `span_of`'s
     one-character minimum never applies)."""
     receiver, r0, r1, verb, v0, v1, end, args = shape
-    return new_call(receiver, verb,
-                    tuple([new_argument(value, fast_span(file, line, column + first,
-                                                         line, column + last), name)
-                           for value, name, first, last in args]),
+    arguments: tuple[Argument, ...] = ()
+    for value, name, first, last in args:  # (one or two: no list comprehension's frame)
+        arguments += (new_argument(value, fast_span(file, line, column + first, line,
+                                                    column + last), name),)
+    return new_call(receiver, verb, arguments,
                     fast_span(file, line, column + r0, line, column + end),
                     fast_span(file, line, column + r0, line, column + r1),
                     fast_span(file, line, column + v0, line, column + v1))
