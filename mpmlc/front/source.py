@@ -133,7 +133,7 @@ class Source:
     def on_one_line(self, start: int, end: int) -> bool:
         """Whether text[start:end] holds no line end (LF, CR LF or a lone CR).
 
-        >>> [Source("f", t).on_one_line(0, 3) for t in ("a b", "a\nb", "a\rb")]
+        >>> [Source("f", t).on_one_line(0, 3) for t in ("a b", "a\\nb", "a\\rb")]
         [True, False, False]
         """
         text = self.text
