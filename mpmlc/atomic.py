@@ -11,12 +11,9 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-
-_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
 def _mode() -> int:
@@ -44,11 +41,13 @@ def _temporary(path: Path) -> Path:
 def _signals_deferred() -> Iterator[None]:
     """Hold Ctrl-C and SIGTERM while the outputs are renamed into place, so a signal
     cannot leave some outputs new and others old; it is delivered right after."""
+    import signal  # here, not at the top: a simulate or validate writes nothing
+
     mask = getattr(signal, "pthread_sigmask", None)
     if mask is None:
         yield
         return
-    old = mask(signal.SIG_BLOCK, _SIGNALS)
+    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
     try:
         yield
     finally:
@@ -58,6 +57,8 @@ def _signals_deferred() -> Iterator[None]:
 def terminate_as_interrupt() -> None:
     """SIGTERM unwinds like Ctrl-C, so atomic writers remove their temporary files (the
     CLI installs this before it bakes or serves)."""
+    import signal
+
     def handler(signum: int, frame: object) -> None:
         raise KeyboardInterrupt
     signal.signal(signal.SIGTERM, handler)

@@ -14,7 +14,7 @@ import signal
 import threading
 import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 from mpmlc.diagnostics import Diagnostic, Severity, Sink, Span, codes
 from mpmlc.diagnostics.core import mask
 from mpmlc.front.options import FrontOptions
+from mpmlc.records import dataclass
 
 if TYPE_CHECKING:  # bake's options import numpy, which validate must not load
     from multiprocessing.context import BaseContext

@@ -149,9 +149,16 @@ def test_speech_imports_numpy_the_diagnostics_and_the_model_only() -> None:
             assert top not in {"lxml", "xmlschema", "pygltflib", "click", "rich"}, (path, name)
             if top == "mpmlc":
                 assert name.startswith(("mpmlc.speech", "mpmlc.diagnostics",
-                                        "mpmlc.front.model")), (path, name)
+                                        "mpmlc.front.model", "mpmlc.records")), (path, name)
     for module in ("serve.py", "espeak.py"):
         assert "numpy" not in _imports(PACKAGE / "speech" / module)
+
+
+def test_records_imports_the_standard_library_only() -> None:
+    """mpmlc.records (the dataclass decorator) is a leaf every layer may import."""
+    assert all(n.split(".")[0] in {"__future__", "collections", "dataclasses", "inspect",
+                                   "operator", "sys", "typing"}
+               for n in _imports(PACKAGE / "records.py"))
 
 
 def test_no_module_is_over_500_lines() -> None:

@@ -13,12 +13,12 @@ Evaluation depends only on the times asked for, never on the frame rate, so
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 
 import numpy as np
 
 from mpmlc.library.types import Skeleton
 from mpmlc.motion import quat
+from mpmlc.records import dataclass
 from mpmlc.timeline.segments import evaluate_segments
 from mpmlc.timeline.types import EntityTrack, Timeline
 

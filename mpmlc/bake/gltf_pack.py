@@ -17,12 +17,13 @@ import dataclasses
 import json
 import struct
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 import numpy as np
 import pygltflib
 
+from mpmlc.records import dataclass
 from mpmlc.vrm.avatar import VrmAvatar
 
 _COMPONENT = {np.dtype(np.float32): pygltflib.FLOAT,

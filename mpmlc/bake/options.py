@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 
+from mpmlc.records import dataclass
 from mpmlc.timeline.options import TimelineOptions
 
 Progress = Callable[[float], None]  # called with the fraction done, 0..1

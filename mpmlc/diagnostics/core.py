@@ -7,11 +7,12 @@ where they can. Only the CLI renders them (mypy's Errors -> ErrorInfo -> formatt
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import field
 from enum import Enum
 from typing import Any
 
 from mpmlc.diagnostics.codes import CODES, Code
+from mpmlc.records import dataclass
 
 
 class Severity(str, Enum):

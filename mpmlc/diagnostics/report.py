@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 from mpmlc.diagnostics import codes
 from mpmlc.diagnostics.core import Diagnostic, Severity
+from mpmlc.records import dataclass
 
 
 @dataclass(frozen=True)

@@ -12,13 +12,13 @@ import fnmatch
 import json
 import math
 import textwrap
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
+from mpmlc.records import dataclass
 
 
 @dataclass(frozen=True)

@@ -16,11 +16,10 @@ into phases.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from mpmlc.motion import quat
+from mpmlc.records import dataclass
 
 REST_DEG = 15.0  # LP033: a pose this near rest counts as rest
 SMOOTH_S = 0.1  # seconds: the speed is smoothed over this window before looking for minima

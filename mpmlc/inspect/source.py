@@ -8,13 +8,13 @@ joint's rest is its node's rotation.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.motion import quat, sampling
+from mpmlc.records import dataclass
 
 DENSE_HZ = 120.0  # an irregular or sparse glTF key grid is resampled at this rate
 SPARSE_HZ = 30.0  # keys further apart than this (on average) are sparse

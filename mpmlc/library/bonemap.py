@@ -14,12 +14,12 @@ from __future__ import annotations
 import difflib
 import functools
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from mpmlc.diagnostics import Code, Sink, Span, codes
 from mpmlc.library.humanoid import BONES, REQUIRED, HumanoidMap, guess_map, merged
+from mpmlc.records import dataclass
 
 SIDECAR_SUFFIX = ".bones.xml"
 

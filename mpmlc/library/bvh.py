@@ -10,7 +10,6 @@ diagnostic (LP002 structure, LP041 NaN/infinite values), never an exception.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ from mpmlc.diagnostics import Sink, Span, codes
 from mpmlc.diagnostics.lines import split_lines
 from mpmlc.library.footage import Footage, read_regular_file
 from mpmlc.motion import quat
+from mpmlc.records import dataclass
 
 MAX_BYTES = 256 * 1024 * 1024
 _AXES = {"X": 0, "Y": 1, "Z": 2}

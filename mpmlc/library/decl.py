@@ -6,11 +6,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 from mpmlc.diagnostics import Span
 from mpmlc.library.bonemap import BoneMapDecl
+from mpmlc.records import dataclass
 
 # Every secondary motion (a breathing or swaying layer) takes these two binding slots,
 # declared as adverbs or not: the layer's amplitude (1 = as recorded) and rate (1 = the

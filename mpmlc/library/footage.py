@@ -9,17 +9,18 @@ from __future__ import annotations
 
 import errno
 import stat
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 
 import numpy as np
 
 from mpmlc.diagnostics import Sink, Span, codes
+from mpmlc.records import dataclass
 
 UNIT_TOLERANCE = 1e-3  # |q| may differ from 1 by this much (float32 files) before LP041
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Footage:
     """One animation of named joints.
 

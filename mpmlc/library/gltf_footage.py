@@ -24,7 +24,6 @@ import base64
 import binascii
 import json
 import struct
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 from urllib.parse import unquote
@@ -37,6 +36,7 @@ from mpmlc.library.gltf_resample import resample_channels
 from mpmlc.library.gltf_shape import cycle_problem, shape_problem
 from mpmlc.motion import quat
 from mpmlc.paths import name_too_long
+from mpmlc.records import dataclass
 
 MAX_BYTES = 512 * 1024 * 1024
 DENSE_HZ = 120.0

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -33,6 +32,7 @@ from mpmlc.library.rules_motion import _valid_boundaries
 from mpmlc.library.types import LoadedLibrary, Skeleton
 from mpmlc.motion import quat, sampling
 from mpmlc.motion.blend import SampleTrack
+from mpmlc.records import dataclass
 
 # rad/s: the 99.5th percentiles of the real conversational capture (Greta, CMU, MocapBank;
 # docs/library.md has the table), rounded up: forearm up to 11.6, wrist 18.6, neck 1.5,

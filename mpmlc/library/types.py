@@ -7,7 +7,7 @@ the skeleton (joints a footage does not animate keep their rest rotation).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -18,6 +18,7 @@ from mpmlc.library.humanoid import HumanoidMap
 from mpmlc.motion.blend import SampleTrack
 from mpmlc.motion.shepard import shepard_weights
 from mpmlc.motion.timewarp import blended_boundaries
+from mpmlc.records import dataclass
 
 if TYPE_CHECKING:  # annotations only: a run from the cache reads no footage, no VRM
     from mpmlc.library.footage import Footage
@@ -47,7 +48,7 @@ class MeshPart:
     material: MaterialData
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SkinnedMesh:
     """A mesh bound to the skeleton, ready to copy into the baked glTF.
 
@@ -76,7 +77,7 @@ class SkinnedMesh:
                                        MaterialData("body", self.base_color)),)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Skeleton:
     """A joint tree. parents[j] < j is not required; parents[root] == -1.
 
@@ -112,7 +113,7 @@ class Skeleton:
         return int(np.flatnonzero(self.parents < 0)[0])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MotionData:
     """One motion (verb) with its samples as arrays, ready for the motion core.
 

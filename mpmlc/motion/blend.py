@@ -21,7 +21,7 @@ Array = NDArray[np.float64]
 _CHUNK_ELEMENTS = 1 << 20  # cap on Q*K*J per block of evaluate_blend (memory, cache)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SampleTrack:
     """One sample's footage, all J joints of the skeleton.
 

@@ -53,7 +53,7 @@ EASE_FRACTION = 0.5
 MAX_TANGENT_ANGLE = np.pi / 2
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Junction:
     """A skeleton configuration with its velocity (a junction point).
 
@@ -111,7 +111,7 @@ def junction_from_poses(rotations: ArrayLike, translations: ArrayLike, h: float,
     return Junction(rotations=q.copy(), angular_velocity=w, translation=p[c].copy(), velocity=v)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TransitionPlan:
     """Everything needed to evaluate a transition; arrays float64.
 
@@ -139,7 +139,7 @@ class TransitionPlan:
     tail_translation: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TransitionTiming:
     """Eq. 5 for one pair of junctions: what a transition's duration needs, and what
     `plan_from_timing` builds the rest of the plan from. ``end_rotations (J, 4)``: ``C_E``

@@ -10,12 +10,12 @@ from __future__ import annotations
 import json
 import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mpmlc.diagnostics import Diagnostic, Severity, Sink
 from mpmlc.diagnostics.render import SourceCache, plain, render_json, render_text
+from mpmlc.records import dataclass
 
 if TYPE_CHECKING:
     from mpmlc.pipeline import LoadLibrary

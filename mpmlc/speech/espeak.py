@@ -8,16 +8,17 @@ one `Engine` per process is shared, behind a lock; and its wave generator carrie
 from one text to the next (the same text comes out a few samples longer or shorter,
 even after espeak_Terminate), so the bake runs it in a worker process of its own
 (worker.py): the same document then makes the same calls from a fresh start, and the
-same bytes. Imports the standard library only (the worker starts fast).
+same bytes. Imports the standard library only, and the speech package for its constants
+(the worker starts fast).
 """
 
 from __future__ import annotations
 
 import ctypes
 import threading
-from dataclasses import dataclass
 
-DEFAULT_LIBRARY = "libespeak-ng.so.1"
+from mpmlc.records import dataclass
+from mpmlc.speech import DEFAULT_LIBRARY, MAX_RATE, MIN_RATE
 
 # speak_lib.h: espeak_AUDIO_OUTPUT, espeak_EVENT_TYPE, espeak_PARAMETER, option bits
 _AUDIO_OUTPUT_SYNCHRONOUS = 2
@@ -31,10 +32,6 @@ _CHARS_UTF8 = 1
 _PARAM_RATE = 1
 _PARAM_PITCH = 3
 _EE_OK = 0
-
-# espeakRATE's documented range (words per minute)
-MIN_RATE = 80
-MAX_RATE = 450
 
 
 class _EventId(ctypes.Union):

@@ -14,7 +14,8 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+
+from mpmlc.records import dataclass
 
 COMMA_PAUSE = 0.25
 STOP_PAUSE = 0.5

@@ -15,16 +15,17 @@ cached per (voice, rate, pitch, text) for the whole bake, across scheduler passe
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document, Entity
-from mpmlc.speech.espeak import DEFAULT_LIBRARY, MAX_RATE, MIN_RATE
+from mpmlc.records import dataclass
+from mpmlc.speech import DEFAULT_LIBRARY, MAX_RATE, MIN_RATE
 from mpmlc.speech.estimate import SpeechTiming, word_timings
-from mpmlc.speech.voices import Voice, VoiceBook, model_sex, published
 
-if TYPE_CHECKING:  # the worker (a subprocess) only when somebody speaks through eSpeak
+if TYPE_CHECKING:  # the worker (a subprocess) only when somebody speaks through eSpeak,
+    # the voices only when somebody speaks at all
+    from mpmlc.speech.voices import Voice, VoiceBook
     from mpmlc.speech.worker import Synthesis, Synthesizer
 
 _TOKEN = re.compile(r"\S+")
@@ -122,6 +123,10 @@ class Speech:
         """Load the library and pick the speaking agents' voices. `library` None: estimate
         on purpose (no warning); a library that cannot be loaded: estimate, T311."""
         speakers = _speakers(document)
+        if not speakers:
+            return Speech(None, {})
+        from mpmlc.speech.voices import Voice, VoiceBook, published
+
         engine = None
         if library and speakers:
             from mpmlc.speech.worker import Synthesizer
@@ -196,6 +201,8 @@ def _model_name(entity: Entity) -> str | None:
 
 
 def _choose(entity: Entity, engine: Synthesizer | None, book: VoiceBook, sink: Sink) -> Voice:
+    from mpmlc.speech.voices import Voice, model_sex, published
+
     if entity.voice:
         chosen = published(entity.voice)
         if chosen is not None:

@@ -12,7 +12,8 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+
+from mpmlc.records import dataclass
 
 # published name (lower case) -> (eSpeak NG voice, pitch 0-100)
 PUBLISHED: dict[str, tuple[str, int]] = {

@@ -21,11 +21,11 @@ import json
 import re
 import subprocess
 import sys
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from mpmlc.records import dataclass
 from mpmlc.speech.espeak import PhonemeEvent, WordEvent
 
 

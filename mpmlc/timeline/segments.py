@@ -36,7 +36,7 @@ from mpmlc.timeline.state import AdverbSpec
 from mpmlc.timeline.types import Segment, StateCurve
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RestSegment:
     """A still pose: rotations (J, 4), root (3,)."""
 
@@ -50,7 +50,7 @@ class RestSegment:
         return evaluate_segments((self,), times, clamp=False)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class GestureSegment:
     """A gesture played on its own clock.
 

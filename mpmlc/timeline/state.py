@@ -82,7 +82,7 @@ class StateStore:
         return start, to
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class AdverbSpec:
     """Where each adverb of one gesture request comes from.
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -20,6 +20,7 @@ import numpy as np
 
 from mpmlc.front.model import Entity
 from mpmlc.library.types import Library
+from mpmlc.records import dataclass
 
 if TYPE_CHECKING:  # speech is imported only when something speaks
     from mpmlc.speech.worker import Synthesis

@@ -10,8 +10,10 @@ the body's skeleton is.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
+
+from mpmlc.records import dataclass
 
 # VRM 1.0's preset expressions (0.x presets are renamed to these on reading)
 PRESETS: tuple[str, ...] = (
