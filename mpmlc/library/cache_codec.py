@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import zlib
+from collections.abc import Callable
 from pathlib import Path, PurePath
 from typing import Any
 
@@ -78,8 +80,9 @@ class _Writer:
         return len(self.arrays) - 1
 
 
-def entry_bytes(key: str, value: Any) -> bytes:
-    """The entry of `value` under `key` (raises Uncacheable)."""
+def entry_bytes(key: str, value: Any, seal: Any = None) -> bytes:
+    """The entry of `value` under `key`, with `seal` (plain JSON) in its header (raises
+    Uncacheable)."""
     writer = _Writer()
     encoded = writer.encode(value)
     table, chunks, offset = [], [], 0
@@ -90,15 +93,18 @@ def entry_bytes(key: str, value: Any) -> bytes:
         offset += pad
         table.append([array.dtype.str, list(array.shape), offset, array.flags.writeable])
         offset += len(data)
-    header = json.dumps({"key": key, "arrays": table, "value": encoded},
+    header = json.dumps({"key": key, "seal": seal, "arrays": table, "value": encoded},
                         separators=(",", ":"), allow_nan=False).encode("utf-8")
     header += b" " * (-(len(MAGIC) + 12 + len(header)) % _ALIGN)  # arrays aligned
     rest = len(header).to_bytes(8, "little") + header + b"".join(chunks)
     return MAGIC + zlib.crc32(rest).to_bytes(4, "little") + rest
 
 
-def read_entry(data: bytes, key: str) -> Any:
-    """The value of an entry written under `key` (raises BadEntry for anything else)."""
+def read_entry(data: bytes | bytearray, key: str | Callable[[dict[str, Any]], bool]) -> Any:
+    """The value of an entry written under `key`, or whose header `key` accepts (raises
+    BadEntry for anything else).
+    The arrays are views of `data` when it is a bytearray (else of a copy of it), so
+    that an array that was writeable when written is writeable again."""
     try:
         return _read(data, key)
     except BadEntry:
@@ -108,7 +114,7 @@ def read_entry(data: bytes, key: str) -> Any:
         raise BadEntry(type(exc).__name__) from None
 
 
-def _read(data: bytes, key: str) -> Any:
+def _read(data: bytes | bytearray, key: str | Callable[[dict[str, Any]], bool]) -> Any:
     start = len(MAGIC) + 4
     if data[:len(MAGIC)] != MAGIC or len(data) < start + 8:
         raise BadEntry("not an entry")
@@ -117,22 +123,26 @@ def _read(data: bytes, key: str) -> Any:
     size = int.from_bytes(data[start:start + 8], "little")
     body = start + 8 + size
     header = json.loads(data[start + 8:body].decode("utf-8"))
-    if not isinstance(header, dict) or header.get("key") != key:
+    if not isinstance(header, dict) or not (header.get("key") == key if isinstance(key, str)
+                                            else key(header)):
         raise BadEntry("another key")
-    buffer = bytearray(memoryview(data)[body:])  # writeable where the loaded array was
-    arrays = [_array(buffer, row) for row in header["arrays"]]
+    # writeable where the loaded array was: a bytearray (the caller's, or a copy)
+    buffer = data if isinstance(data, bytearray) else bytearray(data)
+    arrays = [_array(buffer, body, row) for row in header["arrays"]]
     return _decode(header["value"], arrays)
 
 
-def _array(buffer: bytearray, row: Any) -> np.ndarray:
+def _array(buffer: bytearray, body: int, row: Any) -> np.ndarray:
     dtype, shape, offset, writeable = row
-    if dtype not in DTYPES or not all(type(n) is int and n >= 0 for n in shape) or \
+    if dtype not in DTYPES or type(shape) is not list or \
+            not all(type(n) is int and n >= 0 for n in shape) or \
             type(offset) is not int or offset < 0 or type(writeable) is not bool:
         raise BadEntry("an array's row")
-    count = int(np.prod(shape, dtype=np.int64))
-    if offset + count * np.dtype(dtype).itemsize > len(buffer):
+    count = math.prod(shape)
+    if body + offset + count * np.dtype(dtype).itemsize > len(buffer):
         raise BadEntry("an array beyond the end")
-    array = np.frombuffer(buffer, dtype=dtype, count=count, offset=offset).reshape(shape)
+    array = np.frombuffer(buffer, dtype=dtype, count=count,
+                          offset=body + offset).reshape(shape)
     array.setflags(write=writeable)
     return array
 

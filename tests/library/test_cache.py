@@ -19,8 +19,8 @@ from click.testing import CliRunner
 
 from mpmlc.cli import main
 from mpmlc.diagnostics import Sink
+from mpmlc.library import cache, load_library
 from mpmlc.library import load as fresh
-from mpmlc.library import load_library
 from mpmlc.library.cache import cache_folder, lookup
 from mpmlc.library.cache_codec import BadEntry, Uncacheable, entry_bytes, read_entry
 from mpmlc.library.types import Library
@@ -228,15 +228,16 @@ def test_simulate_prints_the_same_from_the_cache(monkeypatch: pytest.MonkeyPatch
 
 def test_simulate_from_the_cache_reads_no_gltf_and_starts_no_speech(cache_home: Path) -> None:
     """What a run of a cached library leaves out: the glTF and BVH readers, pygltflib, the
-    lint rules, the speech worker (nobody speaks through eSpeak), and what the CLI needs
-    only on a crash or a write (traceback, secrets)."""
+    lint rules, the speech worker (nobody speaks through eSpeak), what the CLI needs
+    only on a crash or a write (traceback, secrets), and hashlib (the girl's entry is
+    sealed: her files are not hashed)."""
     code = ("import sys, os\nfrom mpmlc.cli import main\n"
             f"sys.argv=['mpmlc','simulate',{str(SHOWROOM)!r}]\n"
             "try:\n    main()\nexcept SystemExit:\n    pass\n"
             "heavy=('pygltflib','mpmlc.library.gltf_footage','mpmlc.library.gltf_light',"
             "'mpmlc.library.skeleton','mpmlc.library.bvh','mpmlc.library.rules',"
             "'mpmlc.library.load','mpmlc.motion.retarget','mpmlc.speech.worker',"
-            "'mpmlc.vrm.avatar','traceback','secrets','subprocess')\n"
+            "'mpmlc.vrm.avatar','traceback','secrets','subprocess','hashlib')\n"
             "print([m for m in heavy if m in sys.modules], file=sys.stderr)\n")
     env = {**os.environ, "XDG_CACHE_HOME": str(cache_home.parent), "MPMLC_ESPEAK": "none"}
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -270,3 +271,93 @@ def test_a_pipe_for_footage_or_entry_never_blocks(tmp_path: Path, cache_home: Pa
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           env=env, timeout=60, check=True)
     assert done.stdout.strip() == "False ['LP002']"
+
+
+def _header(entry: Path) -> dict[str, Any]:
+    data = entry.read_bytes()
+    start = len(b"mpmlc library cache 1\n") + 4
+    size = int.from_bytes(data[start:start + 8], "little")
+    header: dict[str, Any] = json.loads(data[start + 8:start + 8 + size])
+    return header
+
+
+def test_a_sealed_entry_is_taken_without_reading_the_files(
+        cache_home: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The girl's files are old: her entry is sealed when written, and a later hit reads
+    and hashes none of them; it is the fresh load array for array."""
+    reference = fresh.load_library(GIRL, Sink())
+    load(GIRL)
+    [entry] = entries(cache_home)
+    seal = _header(entry)["seal"]
+    assert seal is not None and seal[1][0][0] == str(GIRL.resolve())
+    no_fresh_load(monkeypatch)
+
+    def no_key(*args: object) -> None:
+        raise AssertionError("the files were hashed")
+    monkeypatch.setattr(cache, "_key", no_key)
+    hit, said = load(GIRL)
+    assert said == [] and hit is not None
+    assert_same(hit, reference)
+    assert lookup(GIRL).key == _header(entry)["key"]
+
+
+def test_a_fresh_file_is_keyed_by_content_until_it_settles(
+        tmp_path: Path, cache_home: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A file changed less than 3 s ago could change again with the same times: no seal
+    then; once the files have settled, a hit by content seals the entry anew."""
+    library = copy_data_library(tmp_path)
+    reference = fresh.load_library(library, Sink())
+    load(library)
+    [entry] = entries(cache_home)
+    assert _header(entry)["seal"] is None
+    hashed: list[object] = []
+    content_key = cache._key
+    monkeypatch.setattr(cache, "_key", lambda *a: hashed.append(a) or content_key(*a))
+    no_fresh_load(monkeypatch)
+    load(library)
+    assert len(hashed) == 1 and _header(entry)["seal"] is None
+    monkeypatch.setattr(cache, "_SETTLED_NS", 0)
+    load(library)  # by content, then sealed
+    assert len(hashed) == 2 and _header(entry)["seal"] is not None
+    hit, said = load(library)  # by the seal
+    assert len(hashed) == 2 and said == [] and hit is not None
+    assert_same(hit, reference)
+
+
+def test_a_file_changed_under_its_old_times_breaks_the_seal(
+        tmp_path: Path, cache_home: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same size, the modification time set back: the change time still moved, so the
+    content decides (and the changed frame is read); touching a file without changing it
+    unseals the entry too, and the content finds it the same (negative control)."""
+    monkeypatch.setattr(cache, "_SETTLED_NS", 0)
+    library = copy_data_library(tmp_path)
+    before, _ = load(library)
+    [entry] = entries(cache_home)
+    assert _header(entry)["seal"] is not None
+    bvh = library.parent / "footage" / "nod.bvh"
+    times = bvh.stat()
+    text = bvh.read_text()
+    lines = text.splitlines()
+    frame = lines.index("MOTION") + 4  # the second frame: the hips turn 3 degrees
+    values = lines[frame].split()
+    values[3] = "3.000000"
+    lines[frame] = " ".join(values)
+    changed = "\n".join(lines) + "\n"
+    assert changed != text and len(changed) == len(text)
+    bvh.write_text(changed)
+    os.utime(bvh, ns=(times.st_atime_ns, times.st_mtime_ns))
+    assert bvh.stat().st_mtime_ns == times.st_mtime_ns and bvh.stat().st_size == times.st_size
+    after, said = load(library)
+    assert said == [] and after is not None and before is not None
+    assert_same(after, fresh.load_library(library, Sink()))
+    assert any(not np.array_equal(a.rotations, b.rotations) or
+               not np.array_equal(a.translations, b.translations)
+               for m in after.motions for a, b in zip(after.motions[m].tracks,
+                                                      before.motions[m].tracks, strict=True))
+    hashed: list[object] = []
+    content_key = cache._key
+    monkeypatch.setattr(cache, "_key", lambda *a: hashed.append(a) or content_key(*a))
+    no_fresh_load(monkeypatch)
+    os.utime(bvh)
+    load(library)
+    assert len(hashed) == 1  # the seal no longer held; the content was the same
