@@ -56,10 +56,14 @@ def registered(code: str) -> Code:
     return CODES[code]
 
 
+_SLUGS: set[str] = set()  # every registered slug (a set: 100 codes checked at import)
+
+
 def _code(code: str, slug: str, severity: SeverityName, summary: str) -> Code:
-    if code in CODES or any(c.slug == slug for c in CODES.values()):
+    if code in CODES or slug in _SLUGS:
         raise ValueError(f"diagnostic code {code} ({slug}) registered twice")  # a bug
     CODES[code] = Code(code, slug, severity, summary)
+    _SLUGS.add(slug)
     return CODES[code]
 
 

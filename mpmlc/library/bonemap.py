@@ -26,6 +26,8 @@ SIDECAR_SUFFIX = ".bones.xml"
 
 @dataclass(frozen=True)
 class BoneEntry:
+    """One ``<Bone>``: a humanoid bone, the joint that plays it, both spans."""
+
     humanoid: str
     joint: str
     humanoid_span: Span

@@ -20,6 +20,8 @@ SECONDARY_SLOTS = ("amplitude", "rate")
 
 @dataclass(frozen=True)
 class AdverbDecl:
+    """An adverb of a motion: its range and default, as declared."""
+
     name: str
     min: float
     max: float
@@ -29,6 +31,9 @@ class AdverbDecl:
 
 @dataclass(frozen=True)
 class PhaseDecl:
+    """A phase of a motion: `vital` (an interruption waits until it ends), `hold` (it can
+    be skipped: it starts and ends in the same pose)."""
+
     name: str
     span: Span
     vital: bool = False
@@ -51,6 +56,8 @@ class SampleDecl:
 
 @dataclass(frozen=True)
 class MotionDecl:
+    """A motion: its kind, adverbs, phases and annotated samples."""
+
     name: str
     kind: str  # "gesture" | "secondary"
     adverbs: tuple[AdverbDecl, ...]
@@ -88,6 +95,8 @@ class RestPoseDecl:
 
 @dataclass(frozen=True)
 class LibraryDecl:
+    """A library file as declared: its skeleton, transition rate and motions."""
+
     path: Path
     version: str
     skeleton: str  # as written, relative to the library file

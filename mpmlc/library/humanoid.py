@@ -135,7 +135,9 @@ CONVENTIONS: tuple[tuple[str, dict[str, str | None]], ...] = (
     ("vrm", _VRM), ("mixamo", _MIXAMO), ("cmu", _CMU), ("greta", _GRETA),
     ("unreal", _UNREAL))
 
-_NAMESPACE = re.compile(r"^[^:|]*[:|]")  # "mixamorig:Hips", "Armature|Hips"
+# the patterns as strings: re compiles (and keeps) each on its first use, which a run
+# whose library comes from the cache (its humanoid map with it) never makes
+_NAMESPACE = r"^[^:|]*[:|]"  # "mixamorig:Hips", "Armature|Hips"
 
 
 def strip_namespace(name: str) -> str:
@@ -144,7 +146,7 @@ def strip_namespace(name: str) -> str:
     >>> strip_namespace("mixamorig:LeftArm"), strip_namespace("Hips")
     ('LeftArm', 'Hips')
     """
-    return _NAMESPACE.sub("", name)
+    return re.sub(_NAMESPACE, "", name)
 
 
 def _by_table(names: Sequence[str], table: Mapping[str, str | None]) -> tuple[int, dict[str, int]]:
@@ -168,11 +170,11 @@ def _by_table(names: Sequence[str], table: Mapping[str, str | None]) -> tuple[in
 
 
 _SIDE_PATTERNS = (
-    (re.compile(r"^(left|right)[_\-. ]*(.+)$", re.IGNORECASE), 1, 2),
-    (re.compile(r"^(.+?)[_\-. ]*(left|right)$", re.IGNORECASE), 2, 1),
-    (re.compile(r"^([lr])[_\-. ](.+)$", re.IGNORECASE), 1, 2),
-    (re.compile(r"^(.+?)[_\-. ]([lr])$", re.IGNORECASE), 2, 1),
-    (re.compile(r"^([LR])([A-Z].*)$"), 1, 2),
+    (r"^(left|right)[_\-. ]*(.+)$", re.IGNORECASE, 1, 2),
+    (r"^(.+?)[_\-. ]*(left|right)$", re.IGNORECASE, 2, 1),
+    (r"^([lr])[_\-. ](.+)$", re.IGNORECASE, 1, 2),
+    (r"^(.+?)[_\-. ]([lr])$", re.IGNORECASE, 2, 1),
+    (r"^([LR])([A-Z].*)$", re.NOFLAG, 1, 2),
 )
 _PART_WORDS = {
     "shoulder": "Shoulder", "clavicle": "Shoulder", "collar": "Shoulder",
@@ -185,8 +187,8 @@ _PART_WORDS = {
 }
 _CENTRE_WORDS = {"hips": "hips", "hip": "hips", "pelvis": "hips", "chest": "chest",
                  "upperchest": "upperChest", "neck": "neck", "head": "head", "jaw": "jaw"}
-_SPINE = re.compile(r"^spine(\d*)$")
-_SQUASH = re.compile(r"[_\-. :]")
+_SPINE = r"^spine(\d*)$"
+_SQUASH = r"[_\-. :]"
 
 
 def plain_name(name: str) -> str | None:
@@ -197,23 +199,23 @@ def plain_name(name: str) -> str | None:
     ['leftUpperArm', 'leftUpperArm', 'leftUpperArm', 'rightUpperArm', 'hips', 'rightHand', None]
     """
     name = strip_namespace(name).strip()
-    for pattern, side_group, part_group in _SIDE_PATTERNS:
-        match = pattern.match(name)
+    for pattern, flags, side_group, part_group in _SIDE_PATTERNS:
+        match = re.match(pattern, name, flags)
         if match is None:
             continue
         side = "left" if match.group(side_group).lower().startswith("l") else "right"
-        part = _PART_WORDS.get(_SQUASH.sub("", match.group(part_group)).lower())
+        part = _PART_WORDS.get(re.sub(_SQUASH, "", match.group(part_group)).lower())
         if part is not None:
             return side + part
-    return _CENTRE_WORDS.get(_SQUASH.sub("", name).lower())
+    return _CENTRE_WORDS.get(re.sub(_SQUASH, "", name).lower())
 
 
 def _by_plain_names(names: Sequence[str]) -> dict[str, int]:
     bones: dict[str, int] = {}
     spines: list[tuple[int, int]] = []  # (number, joint)
     for j, name in enumerate(names):
-        squashed = _SQUASH.sub("", strip_namespace(name)).lower()
-        spine = _SPINE.match(squashed)
+        squashed = re.sub(_SQUASH, "", strip_namespace(name)).lower()
+        spine = re.match(_SPINE, squashed)
         if spine is not None:
             spines.append((int(spine.group(1) or -1), j))
             continue

@@ -155,6 +155,8 @@ class MotionData:
 
 @dataclass(frozen=True)
 class Library:
+    """A loaded library: its declaration, skeleton and motions by name."""
+
     decl: LibraryDecl
     skeleton: Skeleton
     motions: dict[str, MotionData]

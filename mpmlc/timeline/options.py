@@ -7,6 +7,8 @@ from mpmlc.records import dataclass
 
 @dataclass(frozen=True)
 class TimelineOptions:
+    """The timeline stage's options: outside events, the duration limit, the speech library."""
+
     events: tuple[tuple[str, float], ...] = ()  # (perception, seconds) from outside
     max_duration: float = 3600.0
     # the eSpeak NG library to load; None: estimate speech timing, no audio

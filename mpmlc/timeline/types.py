@@ -207,6 +207,8 @@ class TraceEvent:
 
 @dataclass(frozen=True)
 class Caption:
+    """A caption: what `entity` says or writes from `start` to `end`."""
+
     start: float
     end: float
     entity: str
@@ -239,6 +241,9 @@ class EntityTrack:
 
 @dataclass(frozen=True)
 class Timeline:
+    """What the timeline stage returns: every animated track, the trace, captions and
+    utterances."""
+
     duration: float
     tracks: tuple[EntityTrack, ...]
     events: tuple[TraceEvent, ...]
