@@ -11,7 +11,6 @@ and a required bone left unmapped.
 
 from __future__ import annotations
 
-import difflib
 import functools
 from collections.abc import Sequence
 from pathlib import Path
@@ -101,6 +100,8 @@ def read_sidecar(path: Path, sink: Sink) -> BoneMapDecl | None:
 
 
 def _did_you_mean(word: str, choices: Sequence[str]) -> str:
+    import difflib  # for a mistake only (1.3 ms to import)
+
     lowered = {c.lower(): c for c in choices}
     close = difflib.get_close_matches(word.lower(), list(lowered), n=1, cutoff=0.6)
     return f"; did you mean '{lowered[close[0]]}'?" if close else ""
