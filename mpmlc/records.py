@@ -9,12 +9,12 @@ for the other methods: the standard library collects the fields (`fields`, `repl
 `asdict`, `__match_args__` and `__dataclass_params__` are its own), and the methods do
 exactly what the generated ones do (the same tuples compared and hashed, the same repr,
 `FrozenInstanceError` with the same words, the same `__init__` signature and default
-docstring). Anything outside what mpmlc's classes use (`order`, `unsafe_hash`, `slots`,
-`kw_only`, `InitVar`, fields with `init`, `repr`, `compare` or `hash` given, a method
-the class defines itself, a field named `self`) goes to `dataclasses.dataclass` as it
-is, and so does everything on Python 3.13 and later, which makes a class's methods in
-one `exec` itself. tests/test_records.py holds each of mpmlc's classes to the standard
-library's.
+docstring; with `order`, the four comparisons of the same tuples). Anything outside what
+mpmlc's classes use (`unsafe_hash`, `slots`, `kw_only`, `InitVar`, fields with `init`,
+`repr`, `compare` or `hash` given, a method the class defines itself, a field named
+`self`) goes to `dataclasses.dataclass` as it is, and so does everything on Python 3.13
+and later, which makes a class's methods in one `exec` itself. tests/test_records.py holds
+each of mpmlc's classes to the standard library's.
 """
 
 from __future__ import annotations
@@ -27,8 +27,11 @@ from collections.abc import Callable
 from typing import Any, TypeVar, dataclass_transform
 
 _T = TypeVar("_T")
-_OWN = ("__init__", "__repr__", "__eq__", "__hash__", "__setattr__", "__delattr__")
-_FAST = frozenset({"init", "repr", "eq", "frozen"})
+_ORDER = (("__lt__", operator.lt), ("__le__", operator.le), ("__gt__", operator.gt),
+          ("__ge__", operator.ge))
+_OWN = ("__init__", "__repr__", "__eq__", "__hash__", "__setattr__", "__delattr__",
+        *(name for name, _ in _ORDER))
+_FAST = frozenset({"init", "repr", "eq", "order", "frozen"})
 _STANDARD = sys.version_info >= (3, 13)
 # the generated __repr__'s guard against cycles (it prints "..." for an instance inside
 # itself), the standard library's own
@@ -43,7 +46,8 @@ def dataclass(cls: type[_T] | None = None, /, **options: bool) -> Any:
         if _STANDARD or not _simple(cls, options):
             made: type[_T] = dataclasses.dataclass(cls, **options)
             return made
-        return _make(cls, options.get("eq", True), options.get("frozen", False))
+        return _make(cls, options.get("eq", True), options.get("order", False),
+                     options.get("frozen", False))
     return wrap if cls is None else wrap(cls)
 
 
@@ -63,7 +67,9 @@ def _plain(field: dataclasses.Field[Any]) -> bool:
 def _simple(cls: type, options: dict[str, bool]) -> bool:
     """Whether `cls` and `options` are within what `_make` writes exactly."""
     if not set(options) <= _FAST or not options.get("init", True) or \
-            not options.get("repr", True) or any(name in cls.__dict__ for name in _OWN):
+            not options.get("repr", True) or \
+            (options.get("order", False) and not options.get("eq", True)) or \
+            any(name in cls.__dict__ for name in _OWN):
         return False
     annotations = inspect.get_annotations(cls)
     for name, annotation in annotations.items():
@@ -83,7 +89,7 @@ def _simple(cls: type, options: dict[str, bool]) -> bool:
     return True
 
 
-def _make(cls: type[_T], eq: bool, frozen: bool) -> type[_T]:
+def _make(cls: type[_T], eq: bool, order: bool, frozen: bool) -> type[_T]:
     documented = bool(cls.__doc__)
     inherits = any("__dataclass_fields__" in b.__dict__ for b in cls.__mro__[1:])
     # a dataclass base: the standard library checks that both are frozen or neither, and
@@ -97,6 +103,8 @@ def _make(cls: type[_T], eq: bool, frozen: bool) -> type[_T]:
     if eq:
         get = _getter(names)
         _set(cls, _eq(get))
+        for name, op in _ORDER if order else ():
+            _set(cls, _compare(name, op, get))
         if frozen:
             _set(cls, _hash(get))
         else:
@@ -106,7 +114,7 @@ def _make(cls: type[_T], eq: bool, frozen: bool) -> type[_T]:
             _set(cls, method)
     params = cls.__dataclass_params__  # type: ignore[attr-defined]
     params.init = params.repr = True
-    params.eq, params.frozen = eq, frozen
+    params.eq, params.order, params.frozen = eq, order, frozen
     if not documented:
         try:
             signature = str(inspect.signature(cls)).replace(" -> None", "")
@@ -184,6 +192,16 @@ def _eq(get: Callable[[Any], tuple[Any, ...]]) -> Callable[[Any, Any], Any]:
             return get(self) == get(other)
         return NotImplemented
     return __eq__
+
+
+def _compare(name: str, op: Callable[[Any, Any], Any],
+             get: Callable[[Any], tuple[Any, ...]]) -> Callable[[Any, Any], Any]:
+    def compare(self: Any, other: Any) -> Any:
+        if other.__class__ is self.__class__:
+            return op(get(self), get(other))
+        return NotImplemented
+    compare.__name__ = name
+    return compare
 
 
 def _hash(get: Callable[[Any], tuple[Any, ...]]) -> Callable[[Any], int]:

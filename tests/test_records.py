@@ -22,6 +22,7 @@ USERS = sorted(".".join(p.relative_to(PACKAGE.parent).with_suffix("").parts)
                for p in PACKAGE.rglob("*.py")
                if "from mpmlc.records import" in p.read_text(encoding="utf-8"))
 _PARAMS = ("init", "repr", "eq", "order", "unsafe_hash", "frozen")
+_ORDER = ("__lt__", "__le__", "__gt__", "__ge__")
 
 
 def _twin(name: str, monkeypatch: pytest.MonkeyPatch) -> ModuleType:
@@ -73,6 +74,7 @@ def _behaviour(cls: type) -> list[Any]:
           f.kw_only) for f in fields],
         [getattr(cls.__dataclass_params__, p) for p in _PARAMS],  # type: ignore[attr-defined]
         cls.__hash__ is None, "__eq__" in cls.__dict__, "__setattr__" in cls.__dict__,
+        [name in cls.__dict__ for name in _ORDER],
         {n: getattr(cls, n) for n in (f.name for f in fields) if n in cls.__dict__},
     ]
     if hasattr(cls, "__post_init__"):  # needs real values
@@ -83,6 +85,8 @@ def _behaviour(cls: type) -> list[Any]:
     seen += [repr(one), _outcome(lambda: one == same), _outcome(lambda: one == other),
              _outcome(lambda: one != same), _outcome(lambda: one == 1),
              _outcome(lambda: hash(one) == hash(same)),
+             _outcome(lambda: one < other), _outcome(lambda: other <= one),
+             _outcome(lambda: one > 1), _outcome(lambda: sorted([other, one])[0] is one),
              _outcome(lambda: hash(one) if cls.__hash__ is not object.__hash__ else None)]
     if fields:
         name = fields[0].name
@@ -181,10 +185,11 @@ def test_the_forms_mpmlc_uses() -> None:
     assert Opaque(1) != Opaque(1) and hash(Opaque(1)) != hash((1,))
     assert repr(Empty()) == "Empty()" and Empty() == Empty() and hash(Empty()) == hash(())
     assert Derived(1) == Derived(1, 2) and repr(Derived(1)) == "Derived(a=1, b=2)"
-    assert Ordered(1) < Ordered(2)  # order: the standard library's own
+    assert Ordered(1) < Ordered(2) and not Ordered(2) <= Ordered(1)
+    assert sorted([Ordered(3), Ordered(1)]) == [Ordered(1), Ordered(3)]
     assert Empty.__doc__ == "Empty()" and Mutable.__doc__ is not None
     assert pickle.loads(pickle.dumps(Frozen(1, "x", (3,)))) == Frozen(1, "x", (3,))
-    assert all(_fast(made) for made in (Frozen, Mutable, Opaque, Empty, Derived))
+    assert all(_fast(made) for made in (Frozen, Mutable, Opaque, Empty, Derived, Ordered))
 
 
 def test_the_local_forms_against_the_standard_library(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -209,8 +214,20 @@ def test_what_it_does_not_write_goes_to_the_standard_library() -> None:
         def __repr__(self) -> str:
             return "own"
 
+    with pytest.raises(TypeError, match="Cannot overwrite attribute __lt__"):
+        @records.dataclass(order=True)
+        class OwnOrder:
+            a: int
+
+            def __lt__(self, other: object) -> bool:
+                return True
+    with pytest.raises(ValueError, match="eq must be true if order is true"):
+        @records.dataclass(order=True, eq=False)
+        class Unordered:
+            a: int
+
     assert not any(cls.__init__.__code__.co_qualname == "__init__"
-                   for cls in (Hidden, Keywords, Own, Ordered))
+                   for cls in (Hidden, Keywords, Own))
     assert repr(Hidden(1)) == "test_what_it_does_not_write_goes_to_the_standard_library" \
         ".<locals>.Hidden()"
     assert repr(Own(1)) == "own" and Keywords(a=1).a == 1
@@ -235,7 +252,7 @@ def test_a_difference_is_seen() -> None:
 
         a: int
 
-    Two.__qualname__ = One.__qualname__
+    Two.__qualname__, Two.__name__ = One.__qualname__, One.__name__
     assert _same(One, Two) == []
     One.__hash__ = lambda self: 1  # type: ignore[assignment,method-assign]
     assert _same(One, Two) != []
@@ -246,7 +263,7 @@ def test_a_difference_is_seen() -> None:
 
         a: int
 
-    Three.__qualname__ = Two.__qualname__
+    Three.__qualname__, Three.__name__ = Two.__qualname__, Two.__name__
     assert _same(Two, Three) != []
 
     @dataclasses.dataclass
@@ -255,5 +272,5 @@ def test_a_difference_is_seen() -> None:
 
         a: int
 
-    Four.__qualname__ = Two.__qualname__
+    Four.__qualname__, Four.__name__ = Two.__qualname__, Two.__name__
     assert _same(Two, Four) != []
