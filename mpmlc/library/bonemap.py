@@ -11,21 +11,22 @@ and a required bone left unmapped.
 
 from __future__ import annotations
 
-import difflib
 import functools
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from mpmlc.diagnostics import Code, Sink, Span, codes
 from mpmlc.library.humanoid import BONES, REQUIRED, HumanoidMap, guess_map, merged
+from mpmlc.records import dataclass
 
 SIDECAR_SUFFIX = ".bones.xml"
 
 
 @dataclass(frozen=True)
 class BoneEntry:
+    """One ``<Bone>``: a humanoid bone, the joint that plays it, both spans."""
+
     humanoid: str
     joint: str
     humanoid_span: Span
@@ -99,6 +100,8 @@ def read_sidecar(path: Path, sink: Sink) -> BoneMapDecl | None:
 
 
 def _did_you_mean(word: str, choices: Sequence[str]) -> str:
+    import difflib  # for a mistake only (1.3 ms to import)
+
     lowered = {c.lower(): c for c in choices}
     close = difflib.get_close_matches(word.lower(), list(lowered), n=1, cutoff=0.6)
     return f"; did you mean '{lowered[close[0]]}'?" if close else ""

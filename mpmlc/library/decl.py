@@ -6,11 +6,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 from mpmlc.diagnostics import Span
 from mpmlc.library.bonemap import BoneMapDecl
+from mpmlc.records import dataclass
 
 # Every secondary motion (a breathing or swaying layer) takes these two binding slots,
 # declared as adverbs or not: the layer's amplitude (1 = as recorded) and rate (1 = the
@@ -20,6 +20,8 @@ SECONDARY_SLOTS = ("amplitude", "rate")
 
 @dataclass(frozen=True)
 class AdverbDecl:
+    """An adverb of a motion: its range and default, as declared."""
+
     name: str
     min: float
     max: float
@@ -29,6 +31,9 @@ class AdverbDecl:
 
 @dataclass(frozen=True)
 class PhaseDecl:
+    """A phase of a motion: `vital` (an interruption waits until it ends), `hold` (it can
+    be skipped: it starts and ends in the same pose)."""
+
     name: str
     span: Span
     vital: bool = False
@@ -51,6 +56,8 @@ class SampleDecl:
 
 @dataclass(frozen=True)
 class MotionDecl:
+    """A motion: its kind, adverbs, phases and annotated samples."""
+
     name: str
     kind: str  # "gesture" | "secondary"
     adverbs: tuple[AdverbDecl, ...]
@@ -88,6 +95,8 @@ class RestPoseDecl:
 
 @dataclass(frozen=True)
 class LibraryDecl:
+    """A library file as declared: its skeleton, transition rate and motions."""
+
     path: Path
     version: str
     skeleton: str  # as written, relative to the library file

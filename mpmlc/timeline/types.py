@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -20,6 +20,7 @@ import numpy as np
 
 from mpmlc.front.model import Entity
 from mpmlc.library.types import Library
+from mpmlc.records import dataclass
 
 if TYPE_CHECKING:  # speech is imported only when something speaks
     from mpmlc.speech.worker import Synthesis
@@ -221,6 +222,8 @@ def new_trace_event(time: float, entity: str, event: str, task: str | None,
 
 @dataclass(frozen=True)
 class Caption:
+    """A caption: what `entity` says or writes from `start` to `end`."""
+
     start: float
     end: float
     entity: str
@@ -253,6 +256,9 @@ class EntityTrack:
 
 @dataclass(frozen=True)
 class Timeline:
+    """What the timeline stage returns: every animated track, the trace, captions and
+    utterances."""
+
     duration: float
     tracks: tuple[EntityTrack, ...]
     events: tuple[TraceEvent, ...]
