@@ -30,7 +30,8 @@ def test_motion_imports_numpy_and_itself_only() -> None:
             assert top in {"numpy", "mpmlc", "__future__", "dataclasses", "typing",
                            "collections", "math", "functools", "itertools", "bisect"}, (path, name)
             if top == "mpmlc":
-                assert name.startswith("mpmlc.motion"), (path, name)
+                # mpmlc.records: the dataclass decorator (standard library only)
+                assert name.startswith("mpmlc.motion") or name == "mpmlc.records", (path, name)
 
 
 def test_only_cli_imports_click_or_rich() -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +30,7 @@ from mpmlc.front.model import (
 )
 from mpmlc.front.nodes import ActionNode
 from mpmlc.library.decl import LibraryDecl, MotionDecl
+from mpmlc.records import dataclass
 
 ReadLibrary = Callable[[Path, Sink], "LibraryDecl | None"]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from mpmlc.diagnostics import Code, Sink, Span, codes
 from mpmlc.front.model import (
@@ -25,6 +25,7 @@ from mpmlc.front.model import (
 )
 from mpmlc.front.source import fast_span
 from mpmlc.front.typography import DOUBLE_QUOTES, SINGLE_QUOTES, describe
+from mpmlc.records import dataclass
 
 SpanOf = Callable[[int, int], Span]
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Iterable
-from dataclasses import dataclass
 
 from mpmlc.diagnostics import Severity, Sink, Span, codes
 from mpmlc.front.model import Argument, Call, Entity
@@ -24,6 +23,7 @@ from mpmlc.front.nodes import (
     Write,
 )
 from mpmlc.library.decl import LibraryDecl, MotionDecl
+from mpmlc.records import dataclass
 
 # verb -> (parameter name, kind, required); kind: string | number | value (number or bool)
 SIGNATURES: dict[str, tuple[tuple[str, str, bool], ...]] = {

@@ -7,11 +7,12 @@ diagnostic is in the sink), so later stages never see half-built values.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 
 from mpmlc.diagnostics import Span
 from mpmlc.front.nodes import ActionNode
+from mpmlc.records import dataclass
 
 Value = str | float | bool  # a literal argument of an action call
 

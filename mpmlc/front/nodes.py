@@ -15,8 +15,9 @@ Adding a verb: a class here (with ``verb: ClassVar[str]``), its signature and bi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import ClassVar
+
+from mpmlc.records import dataclass
 
 
 @dataclass(frozen=True)

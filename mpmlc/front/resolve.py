@@ -10,10 +10,10 @@ must stay inside it once symlinks are resolved; one that leaves every root is re
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from pathlib import Path
 
 from mpmlc.paths import name_too_long
+from mpmlc.records import dataclass
 
 MODEL_SUFFIXES = (".glb", ".gltf", ".vrm")
 

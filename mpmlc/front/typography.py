@@ -10,7 +10,8 @@ can report one X104 per spot (instead of the parser's first complaint) and
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+
+from mpmlc.records import dataclass
 
 DOUBLE_QUOTES = "“”„‟″〃＂"
 SINGLE_QUOTES = "‘’‚‛′"

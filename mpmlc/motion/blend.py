@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from collections.abc import Sequence
-from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -17,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mpmlc.motion import blend_small, quat, timewarp
 from mpmlc.motion.sampling import sample_rotations, sample_translations, sampled_slerp
+from mpmlc.records import dataclass
 
 Array = NDArray[np.float64]
 

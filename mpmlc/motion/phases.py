@@ -11,12 +11,12 @@ In a vital hold phase time jumps to its end at once.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mpmlc.motion.timewarp import PHASE_EPS, phase_of
+from mpmlc.records import dataclass
 
 Array = NDArray[np.float64]
 

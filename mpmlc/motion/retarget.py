@@ -25,11 +25,10 @@ over joints (parents first), a few dozen per skeleton.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from mpmlc.motion import quat
+from mpmlc.records import dataclass
 
 
 def parents_first(parents: np.ndarray) -> np.ndarray:

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -31,6 +30,7 @@ from mpmlc.motion.bezier import (
     bezier_points_at,
     bezier_rotations_at,
 )
+from mpmlc.records import dataclass
 
 Array = NDArray[np.float64]
 

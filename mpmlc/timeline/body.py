@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 import numpy as np
@@ -48,6 +48,7 @@ from mpmlc.motion.transition import (
     junction_from_poses,
     time_transition,
 )
+from mpmlc.records import dataclass
 from mpmlc.timeline.clock import Clock
 from mpmlc.timeline.poses import GestureProfile, H, PoseCache
 from mpmlc.timeline.segments import (

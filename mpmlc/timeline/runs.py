@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import TYPE_CHECKING, Literal
 
 from mpmlc.front.model import Action, Task
 from mpmlc.front.nodes import ActionNode
+from mpmlc.records import dataclass
 from mpmlc.speech.estimate import SpeechTiming
 from mpmlc.timeline.body import GestureRequest
 

@@ -18,7 +18,6 @@ call (blend and transition work query by query, so batching gives each segment's
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -31,6 +30,7 @@ from mpmlc.motion.transition import (
     evaluate_transitions,
     plan_all,
 )
+from mpmlc.records import dataclass
 from mpmlc.timeline.clock import interpolate_knots
 from mpmlc.timeline.state import AdverbSpec
 from mpmlc.timeline.types import Segment, StateCurve

@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from mpmlc.front.model import Entity
 from mpmlc.library.types import MotionData
+from mpmlc.records import dataclass
 from mpmlc.timeline.types import StateCurve
 
 

@@ -110,4 +110,5 @@ def test_motion_imports_numpy_only() -> None:
                 top = name.split(".")[0]
                 allowed = {"numpy", "__future__", "dataclasses", "collections", "functools",
                            "typing", "math", "bisect"}
-                assert top in allowed or name.startswith("mpmlc.motion"), (path.name, name)
+                assert top in allowed or name.startswith("mpmlc.motion") \
+                    or name == "mpmlc.records", (path.name, name)
