@@ -7,7 +7,6 @@ the timeline reads the node and never the call's arguments.
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Iterable
 
 from mpmlc.diagnostics import Severity, Sink, Span, codes
@@ -48,6 +47,8 @@ def did_you_mean(name: str, candidates: Iterable[str], what: str) -> str:
     names = list(dict.fromkeys(candidates))
     if not names:
         return f"there are no {what}"
+    import difflib  # only for a name that is not found
+
     close = difflib.get_close_matches(name, names, n=1, cutoff=0.6)
     listed = ", ".join(names[:8]) + (", ..." if len(names) > 8 else "")
     if close:

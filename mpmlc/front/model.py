@@ -121,6 +121,8 @@ def new_action(text: str, call: Call | None, span: Span, id: str | None,
 
 @dataclass(frozen=True)
 class Task:
+    """A task: its actions in order, its priority, the perceptions that start it."""
+
     name: str
     priority: int
     actions: tuple[Action, ...]
@@ -130,6 +132,8 @@ class Task:
 
 @dataclass(frozen=True)
 class Perception:
+    """A perception the document declares (a name tasks can start on)."""
+
     name: str
     span: Span
 
@@ -161,6 +165,8 @@ class Binding:
 
 @dataclass(frozen=True)
 class StateParameter:
+    """An entity's state parameter: its range, default and bindings to adverbs."""
+
     name: str
     type: str  # "float" | "int" | "bool"
     min: float
@@ -172,6 +178,8 @@ class StateParameter:
 
 @dataclass(frozen=True)
 class Property:
+    """An entity's `<Property>`: a name and its text."""
+
     name: str
     value: str
     span: Span
@@ -180,6 +188,8 @@ class Property:
 
 @dataclass(frozen=True)
 class Resource:
+    """An entity's `<Resource>`: its type and the path it names."""
+
     type: str  # "model" | "motions" | anything else (kept as metadata)
     value: str
     span: Span

@@ -9,5 +9,7 @@ from mpmlc.records import dataclass
 
 @dataclass(frozen=True)
 class FrontOptions:
+    """How the front end reads a document: resource folders, typography fixes."""
+
     resource_dirs: tuple[Path, ...] = ()
     fix_typography: bool = False

@@ -79,6 +79,8 @@ class GestureRequest:
 
 @dataclass(eq=False)
 class _Rest:
+    """A piece of the body at rest in one pose, from `start`."""
+
     start: float
     rotations: np.ndarray
     root: np.ndarray
@@ -87,6 +89,8 @@ class _Rest:
 
 @dataclass(eq=False)
 class _Gesture:
+    """A piece in which a gesture plays, by its clock, up to boundary `stop`."""
+
     start: float
     request: GestureRequest
     clock: Clock
@@ -100,6 +104,8 @@ class _Gesture:
 
 @dataclass(eq=False)
 class _Transition:
+    """A piece that moves the body from a junction to a gesture's entry (or rest)."""
+
     start: float
     timing: TransitionTiming  # its plan (the curve) is built when first evaluated
     target: GestureRequest | None
@@ -125,6 +131,8 @@ class Listener:
 
 @dataclass(eq=False)
 class Body:
+    """One entity's motion as a chain of pieces, built as the scheduler requests gestures."""
+
     name: str
     library: Library
     state: StateStore
