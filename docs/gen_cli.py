@@ -32,8 +32,8 @@ Exit status: 0 no errors; 1 errors in the input (or warnings, with `--strict`); 
 usage (an unknown option, a missing argument, a bad value); 3 an internal error (one
 line saying so; run again with `--debug` for the traceback). `NO_COLOR` in the
 environment has the effect of `--no-color`. Motion libraries that load without a
-diagnostic are cached in `$XDG_CACHE_HOME/mpmlc` (default `~/.cache/mpmlc`; a changed
-file is read again); `MPMLC_CACHE=off` turns the cache off
+diagnostic are cached in `$XDG_CACHE_HOME/mpmlc` (default `~/.cache/mpmlc`; a file
+whose size, times or bytes changed is read again); `MPMLC_CACHE=off` turns the cache off
 ([performance.md](performance.md#the-fixed-cost-round-three-issue-20-fourth-part)).
 """
 
