@@ -184,7 +184,7 @@ class _Stacked:
         self.times = np.concatenate(self.each_times).astype(np.float64)
         self.rotations = np.concatenate([tr.rotations for tr in tracks]).astype(np.float64)
         self.translations = np.concatenate([tr.translations for tr in tracks]).astype(np.float64)
-        # for blend_small: each footage's key times and first key as Python numbers
+        # for blend_small: each footage's key times, and where its keys begin, in Python numbers
         self.times_lists = [t.tolist() for t in self.each_times]
         self.offsets = self.offset.tolist()
 
