@@ -12,13 +12,21 @@ the bit. Returns None when an error makes the timeline meaningless (T300-T302, T
 from __future__ import annotations
 
 from collections.abc import Mapping
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mpmlc.diagnostics import Sink, codes
 from mpmlc.front.model import Document
 from mpmlc.library.types import Library
-from mpmlc.timeline.types import Caption, EntityTrack, StateCurve, Timeline, TraceEvent
+from mpmlc.timeline.types import (
+    Caption,
+    EntityTrack,
+    LazySegments,
+    StateCurve,
+    Timeline,
+    TraceEvent,
+)
 
 if TYPE_CHECKING:
     from mpmlc.timeline.options import TimelineOptions
@@ -117,7 +125,8 @@ def build_timeline(document: Document, libraries: Mapping[Path | str, Library],
         if body is None:
             continue
         curves = scheduler.stores[entity.name].curves()
-        tracks.append(EntityTrack(entity, body.library, body.segments(duration, curves), curves))
+        make = partial(body.segments, duration, curves)  # a bake asks; simulate does not
+        tracks.append(EntityTrack(entity, body.library, LazySegments(make), curves))
     animated = {t.entity.name for t in tracks}
     static = tuple(e for e in document.entities if e.name not in animated)
     voices = [TraceEvent(0.0, v.entity, "voice", None, None,

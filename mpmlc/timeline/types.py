@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, overload
 
 import numpy as np
 
@@ -244,13 +245,46 @@ class Spoken:
     cut: bool = False
 
 
-@dataclass(frozen=True)
+class LazySegments(Sequence[Segment]):
+    """A body's segments, made when first asked for: `simulate` prints the trace and
+    never asks (a 10-minute body has about 600 gestures, each a segment with its clock's
+    knots); a bake asks once. A read-only sequence, as the tuple it stands for."""
+
+    def __init__(self, make: Callable[[], tuple[Segment, ...]]) -> None:
+        self._make: Callable[[], tuple[Segment, ...]] | None = make
+        self._made: tuple[Segment, ...] = ()
+
+    def _all(self) -> tuple[Segment, ...]:
+        if self._make is not None:
+            self._made, self._make = self._make(), None
+        return self._made
+
+    @overload
+    def __getitem__(self, i: int) -> Segment: ...
+    @overload
+    def __getitem__(self, i: slice) -> tuple[Segment, ...]: ...
+
+    def __getitem__(self, i: int | slice) -> Segment | tuple[Segment, ...]:
+        return self._all()[i]
+
+    def __len__(self) -> int:
+        return len(self._all())
+
+    def __iter__(self) -> Iterator[Segment]:
+        return iter(self._all())
+
+    def __repr__(self) -> str:
+        return repr(self._all())
+
+
+@dataclass(frozen=True, eq=False)
 class EntityTrack:
-    """Everything bake needs for one animated entity."""
+    """Everything bake needs for one animated entity (`segments` in time order: a tuple,
+    or the body's, made on first use)."""
 
     entity: Entity
     library: Library
-    segments: tuple[Segment, ...]
+    segments: Sequence[Segment]
     state: dict[str, StateCurve]
 
 

@@ -402,3 +402,19 @@ def test_gesture_segments_keep_read_only_knots_of_their_own() -> None:
     clock._truncate(1.0)  # what every integration begins with: the arrays are made anew
     assert clock.arrays()[0].tolist() == [0.0, 0.5]
     assert kt.tolist() == [0.0] and kv.tolist() == [0.0]
+
+
+def test_track_segments_are_made_on_first_use_and_read_as_the_tuple() -> None:
+    """build_timeline leaves each body's segments to be made when first asked for (a
+    simulate never asks); then they read as the tuple the body makes."""
+    from mpmlc.timeline.types import LazySegments
+
+    tl = busy_timeline()
+    track = tl.tracks[0]
+    assert isinstance(track.segments, LazySegments)
+    assert track.segments._make is not None  # nothing made yet
+    made = tuple(track.segments)
+    assert track.segments._make is None and len(track.segments) == len(made) > 2
+    assert track.segments[0] is made[0] and track.segments[-1] is made[-1]
+    assert track.segments[1:] == made[1:] and list(reversed(track.segments)) == list(made[::-1])
+    assert all(a.start <= b.start for a, b in zip(made, made[1:]))  # in time order
