@@ -417,4 +417,4 @@ def test_track_segments_are_made_on_first_use_and_read_as_the_tuple() -> None:
     assert track.segments._make is None and len(track.segments) == len(made) > 2
     assert track.segments[0] is made[0] and track.segments[-1] is made[-1]
     assert track.segments[1:] == made[1:] and list(reversed(track.segments)) == list(made[::-1])
-    assert all(a.start <= b.start for a, b in zip(made, made[1:]))  # in time order
+    assert all(a.start <= b.start for a, b in itertools.pairwise(made))  # in time order
