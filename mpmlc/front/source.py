@@ -115,7 +115,7 @@ class Source:
         self.file = file
         self.text = text
         self._has_cr = "\r" in text  # CR LF or CR: both end a line (diagnostics.lines)
-        if "\r" in text:
+        if self._has_cr:
             self._starts = line_starts(text)
         else:  # the same starts from the line lengths, in a third of the time (6 MB: 50 ms)
             self._starts = [0, *accumulate(len(line) + 1 for line in text.split("\n"))]

@@ -111,7 +111,7 @@ def _stamps(files: tuple[Path, ...]) -> list[list[str | int]] | None:
     try:
         for file in files:
             info = file.stat()
-            if not stat.S_ISREG(info.st_mode) or info.st_size > _LIMIT:
+            if not _regular_info(info):
                 return None
             stamps.append([str(file), info.st_size, info.st_mtime_ns, info.st_ctime_ns,
                            info.st_ino, info.st_dev])
@@ -245,10 +245,14 @@ def _self_contained(file: Path) -> bool:
         return False
 
 
+def _regular_info(info: os.stat_result) -> bool:
+    """Whether a file's `stat` is a regular file's within the readers' size limit."""
+    return stat.S_ISREG(info.st_mode) and info.st_size <= _LIMIT
+
+
 def _regular(path: Path) -> bool:
     """Whether `path` is a regular file within the readers' size limit."""
-    info = path.stat()
-    return stat.S_ISREG(info.st_mode) and info.st_size <= _LIMIT
+    return _regular_info(path.stat())
 
 
 def _regular_bytes(path: Path) -> bytes | None:

@@ -146,7 +146,7 @@ def _evaluate_small(tracks: Sequence[SampleTrack], b: Array, w: Array,
         return None
     columns = np.any(w > 0.0, axis=0).tolist()
     used = [k for k, on in enumerate(columns) if on] or [0]
-    rots, roots, _ = blend_small.sample(stacked, used, times, b.tolist())
+    rots, roots = blend_small.sample(stacked, used, times, b.tolist())
     if len(used) == 1:
         return rots[:, 0], roots[:, 0]
     wu = w[:, used]

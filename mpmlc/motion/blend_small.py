@@ -76,10 +76,10 @@ def segment(times: list[float], t: float) -> tuple[int, float]:
 
 
 def sample(stacked: _Stacked, used: list[int], tn: list[float],
-           boundaries: list[list[float]]) -> tuple[Array, Array, list[list[float]]]:
+           boundaries: list[list[float]]) -> tuple[Array, Array]:
     """The used footages at eq. 4's times: ``rotations (Q, K', J, 4), translations
-    (Q, K', 3)``, and the fractions ``u (Q, K')`` (for the caller's t = 0 and 1 rows),
-    bit for bit `_Stacked.sample` and `quat.slerp` of the keys around each time."""
+    (Q, K', 3)``, bit for bit `_Stacked.sample` and `quat.slerp` of the keys around
+    each time."""
     times = local_times(tn, [boundaries[k] for k in used])
     index: list[list[int]] = []
     fraction: list[list[float]] = []
@@ -116,7 +116,7 @@ def sample(stacked: _Stacked, used: list[int], tn: list[float],
         out = np.where(at0, a, out)
         at1 = u == 1.0
         out = np.where(at1, b * sign, out)
-    uu = np.array(fraction)[..., None]
+    uu = u[..., 0]  # (Q, K', 1)
     tr = stacked.translations
     root = (1.0 - uu) * tr[rows] + uu * tr[rows + 1]
-    return out, root, fraction
+    return out, root

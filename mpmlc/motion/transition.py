@@ -182,9 +182,10 @@ def time_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: 
     quaternions); the root translation uses ``l = root_length``. A body that looks for a
     transition's end time (a target styled by a ramping state) needs only this.
 
-    Few large numpy calls (the junctions' two tangent controls in one, the polygon's four
-    sides in one): every operation is per element, so the bits are those of one call per
-    control and side (tests/motion/test_transition_exact.py).
+    The polygon's sides from ``C_S`` in one call, ``C_E``'s inner corner and the side
+    from it kept with the end junction (`Junction.tail_corner`): every operation is per
+    element, so the bits are those of one call per control and side
+    (tests/motion/test_transition_exact.py).
     """
     q_s = np.asarray(start.rotations, dtype=np.float64)
     w_s = np.asarray(start.angular_velocity, dtype=np.float64)
@@ -194,7 +195,7 @@ def time_transition(start: Junction, end: Junction, limb_lengths: ArrayLike, k: 
     b1 = quat.multiply(q_s, quat.exp_map(w_s * (1.0 / 3.0)))
     b2, side2 = end.tail_corner
     sides = quat.angle_between(np.stack([q_s, b1, q_e]), np.stack([b1, b2, q_s]))  # >= +0
-    per_rot = ((sides[0] + sides[1]) + side2) + sides[2]  # 0 + a side is that side
+    per_rot = ((sides[0] + sides[1]) + side2) + sides[2]  # b0b1, b1b2, b2b3, b3b0
     # dur_i = k l_i P_i / 2: the rotations' in one call, the root's in floats (the same
     # operations in the same order)
     rot = k * np.asarray(limb_lengths, dtype=np.float64) * per_rot / 2.0

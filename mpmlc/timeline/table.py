@@ -30,11 +30,16 @@ def timeline_rows(trace: Iterable[dict[str, Any]]) -> list[tuple[str, ...]]:
     own = _OWN_SET
     for row in trace:
         # a row of five keys that has the five own ones has no detail
-        detail = ", ".join([f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
-                            for k, v in row.items() if k not in own]) if len(row) > 5 else ""
+        detail = _detail((k, v) for k, v in row.items() if k not in own) \
+            if len(row) > 5 else ""
         append((f"{row['time']:.3f}", str(row["entity"]), str(row["task"] or ""),
                 str(row["action"] or ""), str(row["event"]), detail))
     return rows
+
+
+def _detail(items: Iterable[tuple[str, Any]]) -> str:
+    """The detail cell: ``key=value`` pairs, floats to three decimals."""
+    return ", ".join([f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in items])
 
 
 def trace_rows(timeline: Timeline, secrets: Iterable[str]) -> list[tuple[str, ...]]:
@@ -58,8 +63,7 @@ def trace_rows(timeline: Timeline, secrets: Iterable[str]) -> list[tuple[str, ..
         if more and not own.isdisjoint(more):
             append(timeline_rows([event.to_json()])[0])
             continue
-        detail = ", ".join([f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}"
-                            for k, v in more.items()]) if more else ""
+        detail = _detail(more.items()) if more else ""
         t = event.time
         if not (t == last and t > 0.0):  # (0.0 == -0.0, and they print apart)
             last, shown = t, f"{round(t, 6):.3f}"
